@@ -26,6 +26,7 @@ from ssm_bringup.launcher import EXIT_OK, run_cell
 pytestmark = [pytest.mark.ros, pytest.mark.cell]
 
 T_R_S, T_S_WC_S, PERIOD_S = 0.05, 0.40, 0.05
+T_S_LONGEST_S = 1.0  # a stop lengthened where t_s,wc is infeasible (optimal.yaml, t_s_extend_max_s)
 # Sim time at 3x real time: fast, and leaves the cell's five processes time on two cores (at "as fast as
 # possible" a starved tracker can make skeletons stale, a fault that stops the robot).
 CELL_RATE = 3.0
@@ -139,12 +140,17 @@ def test_tracker_stops_publishing_robot_stops_and_status_says_why(tmp_path) -> N
                       time_limit_s=90.0, progress=False)  # fmt: skip
     arrays = read_bag(report.bag_dir)
     reasons = status_reasons(report.bag_dir)
-    assert any("no skeleton" in r for r in reasons), "the status never said that the skeletons stopped"
     states = np.asarray(arrays.safety.state)
-    assert (states == 3).any()  # fault
-    t_fault = float(np.asarray(arrays.safety.t_s)[np.argmax(states == 3)])
+    # the last entry into fault (the cell also starts in fault: no skeleton before the tracker is up)
+    entries = np.flatnonzero((states == 3) & np.r_[True, states[:-1] != 3])
+    assert entries.size > 0, "the supervisor never reported a fault"
+    last = int(entries[-1])
+    assert "no skeleton" in reasons[last], f"fault reason: {reasons[last]!r}"
+    assert (states[last:] == 3).all(), "the fault cleared without skeletons"
+    t_fault = float(np.asarray(arrays.safety.t_s)[last])
     t, speed = arrays.joints.t_s, np.abs(arrays.joints.velocity).max(axis=1)
-    assert not (speed[t > t_fault + 1.0] > 1e-3).any(), "the robot kept moving without skeletons"
+    assert (speed[t < t_fault] > 1e-3).any(), "the robot never moved before the tracker fell silent"
+    assert not (speed[t > t_fault + T_R_S + T_S_LONGEST_S] > 1e-3).any(), "the robot kept moving"
     assert not report.done
 
 

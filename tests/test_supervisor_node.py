@@ -295,3 +295,23 @@ def test_invalid_parameter_file_exits_non_zero_naming_the_parameter(tmp_path, pr
     )  # fmt: skip
     assert proc.wait(timeout=60) == 2
     assert "zones.v_h_m_s" in processes.output(proc)
+
+
+def test_cycle_inputs_are_the_newest_samples_stamped_before_t0() -> None:
+    """A sample stamped at t0 (published with the /clock that starts the cycle in sim time) waits for the
+    next cycle; one stamped far in the future is passed on, for the cycle to report the clock mismatch."""
+    from std_msgs.msg import Header
+
+    from ssm_supervisor.node import s_to_stamp, usable_sample
+
+    def sample(t_s: float) -> object:
+        return type("Sample", (), {"header": Header(stamp=s_to_stamp(t_s))})()
+
+    early, late, now, soon = sample(1.048), sample(1.049), sample(1.05), sample(1.06)
+    use, held = usable_sample([early, late, now, soon], t0_s=1.05, period_s=0.05)
+    assert use is late and held is soon
+    use, held = usable_sample([late, early], t0_s=1.05, period_s=0.05)
+    assert use is late and held is None
+    future = sample(2.0)
+    assert usable_sample([late, future], t0_s=1.05, period_s=0.05) == (future, None)
+    assert usable_sample([], t0_s=1.05, period_s=0.05) == (None, None)

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import importlib
 import signal
+import sys
 import threading
 import time
 from datetime import datetime
@@ -39,6 +40,7 @@ from pathlib import Path
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -137,7 +139,11 @@ class RecorderNode(Node):
         self.errors = 0
         self.closed = False
         self.discover()
-        self.timer = self.create_timer(self.discovery_period_s, self.on_timer)
+        # discovery and flushing on the steady clock: in sim time /clock may stand still (a lockstep cell holds
+        # it at its start until every node is up), and new topics must be subscribed meanwhile
+        self.timer = self.create_timer(
+            self.discovery_period_s, self.on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
         self.get_logger().info(
             f"recording {'all topics' if not self.topics else self.topics} to {self.bag.folder}"
         )
@@ -252,8 +258,9 @@ def _make_executor(kind: str):
     return SingleThreadedExecutor()
 
 
-def main(args=None) -> None:
-    """Entry point ``recorder``: record until SIGINT/SIGTERM, then close the bag cleanly."""
+def main(args=None) -> int:
+    """Entry point ``recorder``: record until SIGINT/SIGTERM, then close the bag cleanly; exit status 2
+    when the bag cannot be written (e.g. its folder exists and is not empty)."""
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
 
@@ -263,6 +270,7 @@ def main(args=None) -> None:
     signal.signal(signal.SIGINT, request_stop)
     signal.signal(signal.SIGTERM, request_stop)
     node = None
+    code = 0
     try:
         node = RecorderNode()
         executor = _make_executor(node.executor_kind)
@@ -272,13 +280,15 @@ def main(args=None) -> None:
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
     except BagWriteError as err:
-        print(f"recorder: {err}")
+        print(f"recorder: {err}", file=sys.stderr)
+        code = 2
     finally:
         if node is not None:
             node.finish()
             node.destroy_node()
         rclpy.try_shutdown()
+    return code
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -3,7 +3,10 @@
 A thin shell over ``human_tracker.sources``: a timer on the node clock (so sim time works) asks the source
 for the latest frame at (now - start) and publishes it on ``/human/skeletons`` with header.stamp = the
 frame's capture time and a confidence per keypoint (0 where a keypoint is missing or invalid, position
-NaN); optionally a MarkerArray of the skeletons on ``/human/markers``.
+NaN); optionally a MarkerArray of the skeletons on ``/human/markers``. The start is the first tick's time
+rounded down to a multiple of the camera period, so frames are stamped k / rate_hz on the node clock and
+every tick of the timer (whose ticks are at those multiples too in sim time) publishes a new frame: in a
+sim-time cell the simulated robot can then wait for the frame of its current time (lockstep).
 
     ros2 run human_tracker tracker --ros-args -p source:=synthetic -p participant:=3 -p path:=test_B
     tracker --help                                          # the parameters, in the project's venv
@@ -39,6 +42,7 @@ from ssm_supervisor import topics
 from ssm_supervisor.keypoints import KEYPOINT_INDEX, KEYPOINT_NAMES
 
 NODE_NAME = "tracker"
+GRID_EPS = 1e-4  # [camera periods]: a timer tick a few ns before its frame's time still takes that frame
 WARN_THROTTLE_S = 2.0
 MARKER_LIFETIME_S = 0.2
 _K = KEYPOINT_INDEX
@@ -162,9 +166,9 @@ class TrackerNode(Node):
         if now_ns == 0:  # sim time without /clock yet
             return
         now_s = now_ns * 1e-9
-        if self._t0_s is None:
-            self._t0_s = now_s
-        elapsed = now_s - self._t0_s
+        if self._t0_s is None:  # frames on the clock's grid of camera periods (module docstring)
+            self._t0_s = math.floor(now_s * self.params.rate_hz + GRID_EPS) / self.params.rate_hz
+        elapsed = now_s - self._t0_s + GRID_EPS / self.params.rate_hz
         if self.params.stop_publishing_after_s >= 0 and elapsed >= self.params.stop_publishing_after_s:
             if not self._stopped:
                 self._stopped = True

@@ -44,12 +44,37 @@ PARAMETERS = (
     ("plant_friction", "none", "dynamic mode: friction of the simulated robot (none, viscous_coulomb, gaz)"),
     ("controller_friction", "none", "dynamic mode: friction the tracking controller compensates"),
     (
+        "clock_period_s",
+        0.001,
+        "sim time: publish /clock every this much sim time [s], a multiple of 1 ms (the other nodes' timer"
+        " periods should be multiples of it)",
+    ),
+    (
         "lockstep_period_s",
         0.0,
-        "sim time: never run more than this (+1 ms) ahead of the last /ssm/status [s]",
+        "sim time: the supervisor's period: the robot does not step past the start of a cycle before that"
+        " cycle's /ssm/status came [s]; 0 = off",
     ),
     ("lockstep_skeletons", False, "sim time: the lockstep also waits for the tracker's /human/skeletons"),
+    (
+        "lockstep_skeleton_lag_s",
+        0.04,
+        "sim time, lockstep_skeletons: the newest skeleton frame may lag the robot by at most this [s] (a"
+        " 30 Hz camera period and a /clock period)",
+    ),
     ("lockstep_timeout_s", 1.0, "sim time: longest wall-clock wait for a status in lockstep [s]"),
+    (
+        "lockstep_start_timeout_s",
+        30.0,
+        "sim time, lockstep: hold the clock at sim_start_time_s until the supervisor's first status came (and"
+        " with lockstep_skeletons a skeleton publisher is up), at most this long [s]",
+    ),
+    (
+        "lockstep_start_settle_s",
+        1.0,
+        "sim time, lockstep: keep holding the clock this long (wall) once they came, for late subscribers"
+        " such as a recorder discovering topics [s]",
+    ),
     (
         "clock_subscriber_timeout_s",
         5.0,
@@ -75,7 +100,7 @@ TOPICS = (
     ),
     ("publishes", "/panda/reference", "trajectory_msgs/JointTrajectory", "next 0.25 s every 5 ms, 100 Hz"),
     ("publishes", "/panda/task_status", "ssm_interfaces/TaskStatus", "50 Hz"),
-    ("publishes", "/clock", "rosgraph_msgs/Clock", "every 1 ms of sim time (sim-time runs only)"),
+    ("publishes", "/clock", "rosgraph_msgs/Clock", "every clock_period_s of sim time (sim-time runs only)"),
     (
         "subscribes",
         "/ssm/stop_trajectory",
@@ -248,7 +273,8 @@ def _make_node_class():
             self.pub_clock = self.create_publisher(Clock, topics.CLOCK, reliable) if self.sim_time else None
             self.create_subscription(JointTrajectory, topics.STOP_TRAJECTORY, self._on_stop, reliable)
             self.create_subscription(SafetyStatus, topics.SAFETY_STATUS, self._on_status, reliable)
-            if self.sim_time and bool(p["lockstep_skeletons"]):
+            self.lockstep_skeletons = self.sim_time and bool(p["lockstep_skeletons"])
+            if self.lockstep_skeletons:
                 from ssm_interfaces.msg import Skeletons
 
                 self.create_subscription(Skeletons, topics.SKELETONS, self._on_skeletons, reliable, raw=True)
@@ -376,6 +402,9 @@ def _make_node_class():
                 self._set_realtime_priority()
                 self._run_loop()
             except Exception as exc:
+                if not self.context.ok():  # Ctrl-C / SIGINT shut ROS down under the loop: a normal end
+                    self.finished.set()
+                    return
                 self.get_logger().fatal(f"simulation loop failed: {exc!r}")
                 self.exit_code = 1
                 self.finished.set()
@@ -394,12 +423,18 @@ def _make_node_class():
             status_every = max(int(round(float(p["status_period_s"]) * 1000.0)), 1)
             wall_period_ns = DT_NS / self.rate if self.rate > 0.0 else 0.0
             lockstep_ns = int(float(p["lockstep_period_s"]) * 1e9) if self.sim_time else 0
+            clock_every = max(int(round(float(p["clock_period_s"]) * 1000.0)), 1)
+            skeleton_lag_ns = int(float(p["lockstep_skeleton_lag_s"]) * 1e9)
             lockstep_timeout = float(p["lockstep_timeout_s"])
             max_ticks = int(round(float(p["max_duration_s"]) * 1000.0))
             exit_on_done = bool(p["exit_on_done"])
             if self.sim_time:
                 self.origin_ns = int(round(float(p["sim_start_time_s"]) * 1e9))
                 self._wait_for_clock_subscribers(float(p["clock_subscriber_timeout_s"]))
+                if lockstep_ns:
+                    self._hold_clock_at_origin(
+                        float(p["lockstep_start_timeout_s"]), float(p["lockstep_start_settle_s"])
+                    )
             else:
                 self.origin_ns = self.get_clock().now().nanoseconds
             mono0 = time.monotonic_ns()
@@ -416,14 +451,12 @@ def _make_node_class():
                 t_wake = time.monotonic_ns()
                 stamp_ns = self.origin_ns + k * DT_NS
                 if lockstep_ns and self.latest_status_ns >= 0:
-                    self._wait_lockstep(stamp_ns - lockstep_ns - DT_NS, lockstep_timeout)
+                    self._wait_lockstep(stamp_ns, lockstep_ns, skeleton_lag_ns, lockstep_timeout)
                 self._drain_inbox()
                 if k > 0:
                     sim.step()
-                if self.pub_clock is not None:
-                    clock = self._Clock()
-                    clock.clock.sec, clock.clock.nanosec = divmod(stamp_ns, 1_000_000_000)
-                    self.pub_clock.publish(clock)
+                if self.pub_clock is not None and k % clock_every == 0:
+                    self._publish_clock(stamp_ns)
                 if k % js_every == 0:
                     self._publish_joint_state(stamp_ns)
                     t_pub = time.monotonic_ns()
@@ -447,25 +480,61 @@ def _make_node_class():
                     self.finished.set()
                 k += 1
 
-        def _followed_ns(self) -> int:
-            """Sim time the cell has caught up with: the latest status and, once skeletons came (and until
-            they fall silent), the latest skeleton frame."""
-            if self.latest_skeleton_ns < 0 or self.skeletons_silent:
-                return self.latest_status_ns
-            return min(self.latest_status_ns, self.latest_skeleton_ns)
+        def _hold_clock_at_origin(self, timeout_s: float, settle_s: float) -> None:
+            """Sim time, lockstep: publish /clock = origin every 50 ms (wall) until the cell is up: the
+            supervisor's first status (its first cycle runs at the first /clock) and, with
+            lockstep_skeletons, a publisher of skeletons (tracker or replay); then ``settle_s`` more, for late
+            subscribers (a recorder discovering topics) to match. Task time 0 is then the same instant for
+            every node however long each took to start, so two runs of a cell see the same sim-time history."""
+            deadline = time.monotonic() + timeout_s
+            settled_at = None
+            while not self.finished.is_set():
+                if (
+                    settled_at is None
+                    and self.latest_status_ns >= self.origin_ns
+                    and (not self.lockstep_skeletons or self.count_publishers(topics.SKELETONS) > 0)
+                ):
+                    settled_at = time.monotonic() + settle_s
+                if settled_at is not None and time.monotonic() >= settled_at:
+                    return
+                if time.monotonic() > deadline:
+                    self.get_logger().warning(
+                        f"lockstep: no status or no skeleton publisher after {timeout_s:.0f} s: starting the clock"
+                    )
+                    return
+                self.status_seen.clear()
+                self._publish_clock(self.origin_ns)
+                self.status_seen.wait(0.05)
 
-        def _wait_lockstep(self, needed_stamp_ns: int, timeout_s: float) -> None:
-            """Sim time: wait until the supervisor (and the tracker) reached ``needed_stamp_ns``, at most
+        def _publish_clock(self, stamp_ns: int) -> None:
+            clock = self._Clock()
+            clock.clock.sec, clock.clock.nanosec = divmod(stamp_ns, 1_000_000_000)
+            self.pub_clock.publish(clock)
+
+        def _caught_up(self, stamp_ns: int, lockstep_ns: int, skeleton_lag_ns: int) -> bool:
+            """The cell followed the robot to ``stamp_ns``: the supervisor's status of the cycle that began
+            at or before ``stamp_ns - lockstep_ns`` came and, with lockstep_skeletons (once skeletons came and
+            until they fall silent), a frame not older than ``skeleton_lag_ns``."""
+            if self.latest_status_ns < stamp_ns - lockstep_ns:
+                return False
+            if not self.lockstep_skeletons or self.latest_skeleton_ns < 0 or self.skeletons_silent:
+                return True
+            return self.latest_skeleton_ns >= stamp_ns - skeleton_lag_ns
+
+        def _wait_lockstep(
+            self, stamp_ns: int, lockstep_ns: int, skeleton_lag_ns: int, timeout_s: float
+        ) -> None:
+            """Sim time: wait until the cell caught up with ``stamp_ns`` (``_caught_up``), at most
             ``timeout_s``; a tracker that does not answer in that time is left out until it publishes again
             (a stopped tracker must not stall the cell: the supervisor reports it and stops the robot)."""
             deadline = time.monotonic() + timeout_s
-            while self._followed_ns() < needed_stamp_ns and not self.finished.is_set():
+            while not self._caught_up(stamp_ns, lockstep_ns, skeleton_lag_ns) and not self.finished.is_set():
                 self.status_seen.clear()
-                if self._followed_ns() >= needed_stamp_ns:
+                if self._caught_up(stamp_ns, lockstep_ns, skeleton_lag_ns):
                     break
                 remaining = deadline - time.monotonic()
                 if remaining <= 0.0:
-                    if self.latest_status_ns >= needed_stamp_ns:
+                    if self.latest_status_ns >= stamp_ns - lockstep_ns:
                         self.skeletons_silent = True
                     return
                 self.status_seen.wait(min(remaining, 0.05))

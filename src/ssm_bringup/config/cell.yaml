@@ -17,6 +17,7 @@ sim:
     missing_stop_timeout_s: 0.10 # "not clear" for this long without a stop trajectory -> stop by itself
     stop_time_wc_s: 0.40         # t_s,wc of the executor's own stops: paper Table V
     wait_for_clear: true         # the robot moves only once the supervisor has cleared it
+    clock_period_s: 0.005        # sim time: /clock every 5 ms (each /clock costs every sim-time node a callback)
 recorder:
   ros__parameters:
     topics: [""]                 # empty: every topic the recorder discovers (minus /rosout, /parameter_events)

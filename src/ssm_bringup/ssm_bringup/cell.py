@@ -100,6 +100,14 @@ def approach_file(options: CellOptions) -> str:
     return f"{options.approach}.yaml"
 
 
+def supervisor_period_s(options: CellOptions) -> float:
+    """The supervisor's cycle period [s] in the approach file (timing.rate_hz, its one home)."""
+    from ssm_bringup.config import config_path
+    from ssm_supervisor.params import load_params
+
+    return load_params(config_path(approach_file(options))).timing.period_s
+
+
 def cell_nodes(options: CellOptions) -> list[NodeSpec]:
     """The cell's nodes in start order (recorder first, so the bag has everything from the start)."""
     task, path = TESTS[options.test]
@@ -113,8 +121,8 @@ def cell_nodes(options: CellOptions) -> list[NodeSpec]:
         **sim_time,
     }
     sim = {"task": task, "mode": options.mode, "rate": float(options.rate)}
-    if options.sim_time:  # never run ahead of the supervisor by more than a cycle
-        sim["lockstep_period_s"] = 0.05
+    if options.sim_time:  # no step past a cycle's start before its status, nor far ahead of the skeletons
+        sim.update(lockstep_period_s=supervisor_period_s(options), lockstep_skeletons=True)
     supervisor = {"solver": options.solver, **sim_time}
     tracker = {"participant": options.participant, "path": path, "seed": options.seed, **sim_time}
     if options.human == "none":

@@ -25,6 +25,7 @@ import argparse
 import json
 import os
 import random
+import signal
 import sys
 import time
 from dataclasses import dataclass
@@ -165,6 +166,8 @@ def run_cell(
     out_dir.mkdir(parents=True, exist_ok=True)
     bag_dir = out_dir / "bag"
     options = CellOptions(**{**options.__dict__, "bag_dir": bag_dir})
+    if bag_dir.exists() and any(bag_dir.iterdir()):
+        return CellReport(EXIT_USAGE, out_dir, bag_dir, f"{bag_dir} holds a bag already: give another --out")
     domain = pick_domain_id(domain_id)
     procs = ProcessSet(out_dir / "logs", cell_environment(domain, out_dir / "logs"))
     config = config_dir()
@@ -178,7 +181,7 @@ def run_cell(
             procs.start(spec.name, [executable(spec.executable), *spec.ros_args(config)])
         report = _watch(watcher, procs, time_limit_s, say, report)
     except KeyboardInterrupt:
-        report.exit_code, report.message = EXIT_NODE_DIED, "interrupted by the user"
+        report.exit_code, report.message = EXIT_NODE_DIED, "interrupted (Ctrl-C or a termination signal)"
     finally:
         codes = procs.stop_in_order(list(STOP_ORDER))
         watcher.close()
@@ -275,8 +278,20 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+def _interrupt_on_terminate() -> None:
+    """SIGTERM and SIGHUP stop the cell like Ctrl-C (every node stopped, the bag kept), not the launcher
+    alone (which would leave its nodes running)."""
+
+    def interrupt(signum, _frame):
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, interrupt)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
+    _interrupt_on_terminate()
     try:
         options = CellOptions(
             approach=args.approach, solver=args.solver, test=args.test, participant=args.participant,
@@ -287,6 +302,8 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_USAGE
     report = run_cell(options, args.out, args.domain_id, args.time_limit)
     print(f"ssm-cell: {report.message}")
+    if report.exit_code == EXIT_USAGE:
+        return report.exit_code
     if report.bag_dir.exists():
         try:
             png = None if args.no_plot else report.out_dir / "run.png"

@@ -1,7 +1,8 @@
 """The ``supervisor`` node: the 20 Hz supervisory controller on live topics (a thin shell over ``cycle``).
 
 Subscribes to ``/joint_states``, ``/panda/reference`` and ``/human/skeletons``; every cycle (timer on the
-node clock, so sim time works) converts the latest messages to arrays, runs
+node clock, so sim time works) takes the newest sample of each (the inputs are polled, not spun: see
+``PolledCallbackGroup``), converts them to arrays, runs
 ``ssm_supervisor.cycle.Supervisor.step`` and publishes ``/ssm/status`` (SafetyStatus), the stop trajectory
 on ``/ssm/stop_trajectory`` when one is requested, and ``/ssm/markers``. Parameters are declared typed from
 ``ssm_supervisor.params.parameter_specs()`` and must all be given by a parameter file of ssm_bringup:
@@ -24,6 +25,7 @@ import numpy as np
 import rclpy
 from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import Point
+from rclpy.callback_groups import CallbackGroup
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -136,6 +138,40 @@ def stop_trajectory_message(result: CycleResult, stamp_s: float) -> JointTraject
     return msg
 
 
+def usable_sample(samples: list, t0_s: float, period_s: float) -> tuple[object | None, object | None]:
+    """(the newest sample stamped before t0 or None, the newest stamped in [t0, t0 + period] or None).
+
+    Samples stamped more than a period after t0 are usable: the cycle reports their clock mismatch."""
+    use = held = None
+    use_t = held_t = -math.inf
+    for msg in samples:
+        t = stamp_to_s(msg.header.stamp)
+        if t0_s <= t <= t0_s + period_s:
+            if t >= held_t:
+                held, held_t = msg, t
+        elif t >= use_t:
+            use, use_t = msg, t
+    return use, held
+
+
+class PolledCallbackGroup(CallbackGroup):
+    """Subscriptions the executor never waits on nor runs: the cycle takes their newest sample itself.
+
+    The cycle needs only the latest joint state, reference and skeletons at its start t0. Letting the
+    executor run a Python callback for each of the 1 kHz joint states cost about half a core and delayed
+    the cycle behind a queue of them; with a keep-last depth-1 reader the middleware keeps the newest sample
+    until the cycle takes it (``SupervisorNode._take_newest_inputs``)."""
+
+    def can_execute(self, entity) -> bool:
+        return False
+
+    def beginning_execution(self, entity) -> bool:
+        return False
+
+    def ending_execution(self, entity) -> None:
+        pass
+
+
 class SupervisorNode(Node):
     """Thin ROS shell of ``ssm_supervisor.cycle.Supervisor`` (module docstring)."""
 
@@ -156,20 +192,29 @@ class SupervisorNode(Node):
         self._reference: ReferenceWindow | None = None
         self._last_warn = {}
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        # Inputs keep only their latest sample: the cycle uses the newest state, and a backlog of 1 kHz joint
-        # states (a node that fell behind) would otherwise be worked through oldest first.
-        latest = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
-        self._inputs_subs = (
-            (self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_state, latest),
-             self._on_joint_state),
-            (self.create_subscription(JointTrajectory, topics.REFERENCE, self._on_reference, latest),
-             self._on_reference),
-            (self.create_subscription(Skeletons, topics.SKELETONS, self._on_skeletons, latest), self._on_skeletons),
-        )  # fmt: skip
+        # Inputs keep their latest few samples (the cycle uses the newest before t0) and are polled by the cycle.
+        latest = QoSProfile(depth=4, reliability=ReliabilityPolicy.RELIABLE)
+        self._held: dict[str, list] = {}  # per topic: a sample stamped at or after its cycle's t0
+        polled = PolledCallbackGroup()
+        self._inputs_subs = tuple(
+            (self.create_subscription(msg_type, topic, callback, latest, callback_group=polled), callback)
+            for msg_type, topic, callback in (
+                (JointState, topics.JOINT_STATES, self._on_joint_state),
+                (JointTrajectory, topics.REFERENCE, self._on_reference),
+                (Skeletons, topics.SKELETONS, self._on_skeletons),
+            )
+        )
         self.status_pub = self.create_publisher(SafetyStatus, topics.SAFETY_STATUS, reliable)
         self.stop_pub = self.create_publisher(JointTrajectory, topics.STOP_TRAJECTORY, reliable)
         self.marker_pub = self.create_publisher(MarkerArray, topics.SSM_MARKERS, 10)
         self.create_timer(self.params.timing.period_s, self._on_cycle)
+        # The cycle budget is a deadline on the node clock: wall time in real time. In sim time the node clock
+        # does not move during a cycle (it follows /clock between callbacks), so the budget is not enforced
+        # there: in a lockstep cell the simulated robot waits for every cycle (panda_sim_bridge README).
+        sim_time = bool(self.get_parameter("use_sim_time").value)
+        self._budget_clock = (
+            (lambda: self.get_clock().now().nanoseconds * 1e-9) if sim_time else time.perf_counter
+        )
 
     # ----- parameters ---------------------------------------------------------------------------------
     def _declare_and_read_parameters(self):
@@ -225,27 +270,35 @@ class SupervisorNode(Node):
             skeleton_error=self._sk_error,
         )
 
-    def _take_pending_inputs(self) -> None:
-        """Take the newest sample of every input that arrived and was not processed yet.
+    def _take_newest_inputs(self, t0_s: float) -> None:
+        """Take every sample that arrived since the last cycle (PolledCallbackGroup) and convert the newest
+        one stamped before t0 (``usable_sample``); a sample stamped at t0 or later waits for the next cycle.
 
-        The executor runs a ready timer before ready subscriptions; in sim time the robot may have
-        published a whole cycle's samples while the previous cycle ran, and without this the cycle would
-        use the sample of the last executor pass (seen: 50 ms old) instead of the newest one."""
+        In sim time the tracker and the robot publish the samples of instant t0 together with the /clock
+        that starts the cycle, so whether they are in yet is a race; leaving them to the next cycle makes
+        the cycle's inputs, and so every decision of a sim-time cell, reproducible. In real time every
+        sample is stamped before t0 (it was captured before it was sent)."""
+        period_s = self.params.timing.period_s
         for sub, callback in self._inputs_subs:
+            samples = self._held.pop(sub.topic_name, [])
             try:
                 with sub.handle:
-                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
-            except Exception:  # an input that cannot be taken now is taken by the executor later
-                continue
-            if taken is not None:
-                callback(taken[0])
+                    while (taken := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
+                        samples.append(taken[0])
+            except Exception as exc:  # a sample that cannot be taken: the input ages and faults if it stays
+                self._warn(f"take {sub.topic_name}", f"cannot take a sample of {sub.topic_name}: {exc}")
+            use, held = usable_sample(samples, t0_s, period_s)
+            if held is not None:
+                self._held[sub.topic_name] = [held]
+            if use is not None:
+                callback(use)
 
     def _on_cycle(self) -> None:
         wall_start = time.perf_counter()
         try:
-            self._take_pending_inputs()
             t0 = self.get_clock().now().nanoseconds * 1e-9
-            out = self.supervisor.step(self._inputs(t0))
+            self._take_newest_inputs(t0)
+            out = self.supervisor.step(self._inputs(t0), clock=self._budget_clock)
             reaction_ms = float("nan")
             if out.stop_requested and out.result.stop_trajectory is not None:
                 self.stop_pub.publish(stop_trajectory_message(out.result, t0))
