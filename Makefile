@@ -16,7 +16,7 @@ PYPKG_META := $(foreach p,$(PKGS),src/$(p)/setup.py src/$(p)/setup.cfg)
 help:
 	@echo "make demo   run one simulated cell (Test A, Approach 1, real time), print metrics, bag and plot"
 	@echo "make test   ruff + the pytest suite (unit, ROS over DDS, across processes)"
-	@echo "make test-cell  the whole-cell integration tests (sim time, several minutes; not in make test)"
+	@echo "make test-cell  only the whole-cell integration tests of make test (sim time, about 5 minutes)"
 	@echo "make bench  benchmarks -> build/bench/*.json"
 	@echo "make study  the 27-participant study -> build/study/"
 	@echo "make lint   ruff check and format check"

@@ -13,7 +13,8 @@ Writes build/bench/cell.json and build/bench/supervisor_node.json.
 2. Sim-time speed: ``ssm-cell run --rate 0`` (Test A, Approach 1, a synthetic participant): task time over
    wall time.
 3. The supervisor node (issue 6): a real-time cell with a participant walking Test A near the robot,
-   Approach 1, for ``--node-seconds`` (default 60 s): status rate, callback time p99, overruns, from the bag.
+   Approach 1, the Test A task repeated to last ``--node-seconds`` (default 60 s): status rate, callback time
+   p99, overruns, from the bag over the first ``--node-seconds`` of statuses.
 
     python bench/cell.py [--trials 30] [--node-seconds 60]
 """
@@ -169,7 +170,8 @@ def reaction_latency(trials: int) -> dict:
     domain = random.SystemRandom().randint(101, 200)
     log_dir = ROOT / "build" / "bench" / "cell_latency_logs"
     procs = ProcessSet(log_dir, cell_environment(domain, log_dir))
-    for spec in cell_nodes(CellOptions(approach="optimal", rate=1.0)):
+    long_task = {"sim": {"task": str(repeated_task(3.0 * trials + 30.0))}}  # trials never run out of task
+    for spec in cell_nodes(CellOptions(approach="optimal", rate=1.0, extra=long_task)):
         if spec.name in ("sim", "supervisor"):
             procs.start(spec.name, [executable(spec.executable), *spec.ros_args(config_dir())])
     probe = LatencyProbe(domain)
@@ -206,14 +208,32 @@ def reaction_latency(trials: int) -> dict:
     }
 
 
-def cell_run(rate: float, tag: str, time_limit_s: float) -> tuple[object, float]:
+def cell_run(rate: float, tag: str, time_limit_s: float, extra: dict | None = None) -> tuple[object, float]:
+    import shutil
+
     from ssm_bringup.cell import CellOptions
     from ssm_bringup.launcher import run_cell
 
+    out = ROOT / "build" / "bench" / tag
+    shutil.rmtree(out, ignore_errors=True)  # the launcher refuses to overwrite a bag
     start = time.monotonic()
-    report = run_cell(CellOptions(approach="optimal", rate=rate), ROOT / "build" / "bench" / tag,
+    report = run_cell(CellOptions(approach="optimal", rate=rate, extra=extra or {}), out,
                       time_limit_s=time_limit_s, progress=False)  # fmt: skip
     return report, time.monotonic() - start
+
+
+def repeated_task(seconds: float) -> Path:
+    """The Test A task (Table III) with enough cycles to last at least ``seconds`` of nominal time."""
+    import yaml
+
+    from panda_sim_bridge.tasks import DATA_DIR, load_task
+
+    raw = yaml.safe_load((DATA_DIR / "test_A.yaml").read_text())
+    per_cycle_s = load_task("test_A").duration_s / raw["cycles"]
+    raw.update(name="test_A_long", cycles=int(np.ceil(seconds / per_cycle_s)))
+    path = OUT / "test_A_long.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    return path
 
 
 def simtime_speedup() -> dict:
@@ -230,7 +250,8 @@ def simtime_speedup() -> dict:
 def supervisor_node(seconds: float) -> dict:
     from fluency_logger.bag_reader import read_bag
 
-    report, _ = cell_run(1.0, "cell_realtime", seconds + 30.0)
+    task = repeated_task(seconds)
+    report, _ = cell_run(1.0, "cell_realtime", seconds + 60.0, extra={"sim": {"task": str(task)}})
     safety = read_bag(report.bag_dir).safety
     t = np.asarray(safety.t_s)
     window = t <= t[0] + seconds

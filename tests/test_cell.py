@@ -21,8 +21,7 @@ from fluency_logger.metrics import compute_metrics
 from ssm_bringup.cell import CellOptions
 from ssm_bringup.launcher import EXIT_OK, run_cell
 
-# Not in `make test` (CI): these multi-process sim-time cells are still timing-fragile on 2 cores (a starved
-# tracker or a late cycle gives a fault stop). Run them with `make test-cell`.
+# In `make test`; `make test-cell` runs only these. Sim-time cells are deterministic (ssm_bringup README).
 pytestmark = [pytest.mark.ros, pytest.mark.cell]
 
 T_R_S, T_S_WC_S, PERIOD_S = 0.05, 0.40, 0.05
@@ -129,8 +128,9 @@ def test_supervisor_killed_robot_rests_within_t_r_plus_t_s_wc(tmp_path, processe
     moving_after = t[after & (speed > 1e-3)]
     assert moving_after.size > 0, "the robot did not move after the supervisor died"
     rest_at = moving_after.max()
-    # the watchdog stop may be lengthened beyond t_s,wc where 0.40 s is infeasible (panda_sim_bridge README)
-    assert rest_at - first_missed <= T_R_S + T_S_WC_S + 0.05 + 1e-3
+    # watchdog after 0.10 s = t_r + 0.05 s; its stop is t_s,wc, lengthened where 0.40 s is infeasible from the
+    # robot's state (up to T_S_LONGEST_S; panda_sim_bridge README)
+    assert rest_at - first_missed <= T_R_S + 0.05 + T_S_LONGEST_S + 1e-3
     assert int(arrays.task.watchdog_stops[-1]) >= 1
 
 

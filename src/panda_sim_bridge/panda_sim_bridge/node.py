@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+UNRECORDED_TOPICS = ("/rosout", "/parameter_events")  # the recorder's default exclusions
+
 PARAMETERS = (
     ("task", "test_A", "packaged task name (test_A, test_B) or path of a task YAML file"),
     ("mode", "kinematic", "arm model: kinematic (ideal tracking) or dynamic (Pinocchio forward dynamics)"),
@@ -70,10 +72,16 @@ PARAMETERS = (
         " with lockstep_skeletons a skeleton publisher is up), at most this long [s]",
     ),
     (
+        "lockstep_start_recorders",
+        [""],
+        "sim time, lockstep: also hold the clock until each of these nodes (recorders) subscribes to every"
+        " topic that has a publisher (not /rosout, /parameter_events); empty = none",
+    ),
+    (
         "lockstep_start_settle_s",
-        1.0,
-        "sim time, lockstep: keep holding the clock this long (wall) once they came, for late subscribers"
-        " such as a recorder discovering topics [s]",
+        2.0,
+        "sim time, lockstep_skeletons: once the cell is up, hold the clock at most this long (wall) more for"
+        " the first skeleton frame [s]",
     ),
     (
         "clock_subscriber_timeout_s",
@@ -482,9 +490,10 @@ def _make_node_class():
 
         def _hold_clock_at_origin(self, timeout_s: float, settle_s: float) -> None:
             """Sim time, lockstep: publish /clock = origin every 50 ms (wall) until the cell is up: the
-            supervisor's first status (its first cycle runs at the first /clock) and, with
-            lockstep_skeletons, a publisher of skeletons (tracker or replay); then ``settle_s`` more, for late
-            subscribers (a recorder discovering topics) to match. Task time 0 is then the same instant for
+            supervisor's first status (its first cycle runs at the first /clock), with lockstep_skeletons a
+            publisher of skeletons (tracker or replay), and every recorder of lockstep_start_recorders
+            subscribed to every published topic; then, with lockstep_skeletons, the first skeleton frame
+            (at most ``settle_s`` more: a replayed bag may begin later). Task time 0 is then the same instant for
             every node however long each took to start, so two runs of a cell see the same sim-time history."""
             deadline = time.monotonic() + timeout_s
             settled_at = None
@@ -493,18 +502,37 @@ def _make_node_class():
                     settled_at is None
                     and self.latest_status_ns >= self.origin_ns
                     and (not self.lockstep_skeletons or self.count_publishers(topics.SKELETONS) > 0)
+                    and not self._topics_not_recorded()
                 ):
                     settled_at = time.monotonic() + settle_s
-                if settled_at is not None and time.monotonic() >= settled_at:
+                if settled_at is not None and (
+                    not self.lockstep_skeletons
+                    or self.latest_skeleton_ns >= 0
+                    or time.monotonic() >= settled_at
+                ):
                     return
                 if time.monotonic() > deadline:
                     self.get_logger().warning(
-                        f"lockstep: no status or no skeleton publisher after {timeout_s:.0f} s: starting the clock"
+                        f"lockstep: the cell was not up after {timeout_s:.0f} s (first status, skeleton publisher,"
+                        f" recorders; not recorded: {self._topics_not_recorded()}): starting the clock"
                     )
                     return
                 self.status_seen.clear()
                 self._publish_clock(self.origin_ns)
                 self.status_seen.wait(0.05)
+
+        def _topics_not_recorded(self) -> list[str]:
+            """Topics with a publisher that a node of lockstep_start_recorders does not subscribe to yet."""
+            recorders = {str(n) for n in self.p["lockstep_start_recorders"] if str(n)}
+            missing = []
+            if not recorders:
+                return missing
+            for topic, _ in self.get_topic_names_and_types():
+                if topic in UNRECORDED_TOPICS or self.count_publishers(topic) == 0:
+                    continue
+                subscribers = {info.node_name for info in self.get_subscriptions_info_by_topic(topic)}
+                missing += [f"{name}: {topic}" for name in sorted(recorders - subscribers)]
+            return missing
 
         def _publish_clock(self, stamp_ns: int) -> None:
             clock = self._Clock()

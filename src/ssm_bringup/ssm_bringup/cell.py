@@ -122,7 +122,8 @@ def cell_nodes(options: CellOptions) -> list[NodeSpec]:
     }
     sim = {"task": task, "mode": options.mode, "rate": float(options.rate)}
     if options.sim_time:  # no step past a cycle's start before its status, nor far ahead of the skeletons
-        sim.update(lockstep_period_s=supervisor_period_s(options), lockstep_skeletons=True)
+        sim.update(lockstep_period_s=supervisor_period_s(options), lockstep_skeletons=True,
+                   lockstep_start_recorders=["recorder"])  # fmt: skip
     supervisor = {"solver": options.solver, **sim_time}
     tracker = {"participant": options.participant, "path": path, "seed": options.seed, **sim_time}
     if options.human == "none":

@@ -286,7 +286,8 @@ class SupervisorNode(Node):
                     while (taken := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
                         samples.append(taken[0])
             except Exception as exc:  # a sample that cannot be taken: the input ages and faults if it stays
-                self._warn(f"take {sub.topic_name}", f"cannot take a sample of {sub.topic_name}: {exc}")
+                if self.context.ok():
+                    self._warn(f"take {sub.topic_name}", f"cannot take a sample of {sub.topic_name}: {exc}")
             use, held = usable_sample(samples, t0_s, period_s)
             if held is not None:
                 self._held[sub.topic_name] = [held]
@@ -312,7 +313,8 @@ class SupervisorNode(Node):
             if out.state_name == "fault":
                 self._warn("fault", f"fault: {out.result.reason}")
         except Exception as exc:
-            self.get_logger().error(f"supervisor cycle failed: {type(exc).__name__}: {exc}")
+            if self.context.ok():  # not the end of a shutdown (Ctrl-C while a cycle ran)
+                self.get_logger().error(f"supervisor cycle failed: {type(exc).__name__}: {exc}")
 
     def _status(self, out: StepOutput, t0_s: float, reaction_ms: float, cycle_ms: float) -> SafetyStatus:
         r, p = out.result, self.params
