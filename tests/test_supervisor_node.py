@@ -299,15 +299,20 @@ def test_invalid_parameter_file_exits_non_zero_naming_the_parameter(tmp_path, pr
 
 def test_cycle_inputs_are_the_newest_samples_stamped_before_t0() -> None:
     """A sample stamped at t0 (published with the /clock that starts the cycle in sim time) waits for the
-    next cycle; one stamped far in the future is passed on, for the cycle to report the clock mismatch."""
+    next cycle; one stamped far in the future is passed on, for the cycle to report the clock mismatch.
+    Stamps are read from the serialized messages."""
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
     from std_msgs.msg import Header
 
-    from ssm_supervisor.node import s_to_stamp, usable_sample
+    from ssm_supervisor.node import header_stamp_s, s_to_stamp, usable_sample
 
-    def sample(t_s: float) -> object:
-        return type("Sample", (), {"header": Header(stamp=s_to_stamp(t_s))})()
+    def sample(t_s: float) -> tuple[float, bytes]:
+        data = serialize_message(JointState(header=Header(stamp=s_to_stamp(t_s))))
+        return header_stamp_s(data), data
 
     early, late, now, soon = sample(1.048), sample(1.049), sample(1.05), sample(1.06)
+    assert late[0] == pytest.approx(1.049, abs=1e-9)
     use, held = usable_sample([early, late, now, soon], t0_s=1.05, period_s=0.05)
     assert use is late and held is soon
     use, held = usable_sample([late, early], t0_s=1.05, period_s=0.05)
@@ -315,3 +320,4 @@ def test_cycle_inputs_are_the_newest_samples_stamped_before_t0() -> None:
     future = sample(2.0)
     assert usable_sample([late, future], t0_s=1.05, period_s=0.05) == (future, None)
     assert usable_sample([], t0_s=1.05, period_s=0.05) == (None, None)
+    assert header_stamp_s(b"\x00\x01") == 0.0

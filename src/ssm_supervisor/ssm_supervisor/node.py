@@ -18,6 +18,7 @@ SafetyStatus.reason).
 from __future__ import annotations
 
 import math
+import struct
 import sys
 import time
 
@@ -29,6 +30,7 @@ from rclpy.callback_groups import CallbackGroup
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from ssm_interfaces.msg import SafetyStatus, Skeletons
 from std_msgs.msg import ColorRGBA
@@ -138,19 +140,28 @@ def stop_trajectory_message(result: CycleResult, stamp_s: float) -> JointTraject
     return msg
 
 
+def header_stamp_s(data: bytes) -> float:
+    """header.stamp [s] of a serialized message whose first field is a std_msgs/Header (CDR: a 4-byte
+    encapsulation header, then int32 sec, uint32 nanosec); 0.0 when the bytes are too short."""
+    if len(data) < 12:
+        return 0.0
+    sec, nanosec = struct.unpack_from("<iI" if data[1] & 1 else ">iI", data, 4)
+    return sec + nanosec * 1e-9
+
+
 def usable_sample(samples: list, t0_s: float, period_s: float) -> tuple[object | None, object | None]:
-    """(the newest sample stamped before t0 or None, the newest stamped in [t0, t0 + period] or None).
+    """Of ``samples`` [(stamp_s, sample), ...]: (the newest stamped before t0 or None, the newest stamped in
+    [t0, t0 + period] or None), each as its (stamp_s, sample) pair.
 
     Samples stamped more than a period after t0 are usable: the cycle reports their clock mismatch."""
     use = held = None
-    use_t = held_t = -math.inf
-    for msg in samples:
-        t = stamp_to_s(msg.header.stamp)
+    for pair in samples:
+        t = pair[0]
         if t0_s <= t <= t0_s + period_s:
-            if t >= held_t:
-                held, held_t = msg, t
-        elif t >= use_t:
-            use, use_t = msg, t
+            if held is None or t >= held[0]:
+                held = pair
+        elif use is None or t >= use[0]:
+            use = pair
     return use, held
 
 
@@ -197,7 +208,10 @@ class SupervisorNode(Node):
         self._held: dict[str, list] = {}  # per topic: a sample stamped at or after its cycle's t0
         polled = PolledCallbackGroup()
         self._inputs_subs = tuple(
-            (self.create_subscription(msg_type, topic, callback, latest, callback_group=polled), callback)
+            (
+                self.create_subscription(msg_type, topic, callback, latest, callback_group=polled, raw=True),
+                callback,
+            )
             for msg_type, topic, callback in (
                 (JointState, topics.JOINT_STATES, self._on_joint_state),
                 (JointTrajectory, topics.REFERENCE, self._on_reference),
@@ -271,28 +285,30 @@ class SupervisorNode(Node):
         )
 
     def _take_newest_inputs(self, t0_s: float) -> None:
-        """Take every sample that arrived since the last cycle (PolledCallbackGroup) and convert the newest
-        one stamped before t0 (``usable_sample``); a sample stamped at t0 or later waits for the next cycle.
+        """Take every sample that arrived since the last cycle (PolledCallbackGroup, serialized) and convert
+        only the newest one stamped before t0 (``usable_sample``); one stamped at t0 or later waits for the
+        next cycle.
 
         In sim time the tracker and the robot publish the samples of instant t0 together with the /clock
         that starts the cycle, so whether they are in yet is a race; leaving them to the next cycle makes
         the cycle's inputs, and so every decision of a sim-time cell, reproducible. In real time every
-        sample is stamped before t0 (it was captured before it was sent)."""
+        sample is stamped before t0 (it was captured before it was sent). A sample that cannot be taken or
+        converted is dropped with a warning: its input then ages into a fault."""
         period_s = self.params.timing.period_s
         for sub, callback in self._inputs_subs:
             samples = self._held.pop(sub.topic_name, [])
             try:
                 with sub.handle:
-                    while (taken := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
-                        samples.append(taken[0])
-            except Exception as exc:  # a sample that cannot be taken: the input ages and faults if it stays
+                    while (taken := sub.handle.take_message(sub.msg_type, True)) is not None:
+                        samples.append((header_stamp_s(taken[0]), taken[0]))
+                use, held = usable_sample(samples, t0_s, period_s)
+                if held is not None:
+                    self._held[sub.topic_name] = [held]
+                if use is not None:
+                    callback(deserialize_message(use[1], sub.msg_type))
+            except Exception as exc:
                 if self.context.ok():
-                    self._warn(f"take {sub.topic_name}", f"cannot take a sample of {sub.topic_name}: {exc}")
-            use, held = usable_sample(samples, t0_s, period_s)
-            if held is not None:
-                self._held[sub.topic_name] = [held]
-            if use is not None:
-                callback(use)
+                    self._warn(f"take {sub.topic_name}", f"sample of {sub.topic_name} dropped: {exc}")
 
     def _on_cycle(self) -> None:
         wall_start = time.perf_counter()
