@@ -1,8 +1,8 @@
 """The ``supervisor`` node: the 20 Hz supervisory controller on live topics (a thin shell over ``cycle``).
 
 Subscribes to ``/joint_states``, ``/panda/reference`` and ``/human/skeletons``; every cycle (timer on the
-node clock, so sim time works) takes the newest sample of each (the inputs are polled, not spun: see
-``PolledCallbackGroup``), converts them to arrays, runs
+node clock, so sim time works) installs the newest sample of each stamped before the cycle's t0 (the
+1 kHz joint states are polled, not spun: see ``PolledCallbackGroup``), runs
 ``ssm_supervisor.cycle.Supervisor.step`` and publishes ``/ssm/status`` (SafetyStatus), the stop trajectory
 on ``/ssm/stop_trajectory`` when one is requested, and ``/ssm/markers``. Parameters are declared typed from
 ``ssm_supervisor.params.parameter_specs()`` and must all be given by a parameter file of ssm_bringup:
@@ -203,21 +203,26 @@ class SupervisorNode(Node):
         self._reference: ReferenceWindow | None = None
         self._last_warn = {}
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        # Inputs keep their latest few samples (the cycle uses the newest before t0) and are polled by the cycle.
+        # Inputs keep their latest few samples; the cycle uses the newest one stamped before its t0. The 1 kHz
+        # joint states are polled (PolledCallbackGroup, taken serialized by the cycle); the reference and the
+        # skeletons are converted in their callbacks, off the cycle's critical path.
         latest = QoSProfile(depth=4, reliability=ReliabilityPolicy.RELIABLE)
-        self._held: dict[str, list] = {}  # per topic: a sample stamped at or after its cycle's t0
-        polled = PolledCallbackGroup()
-        self._inputs_subs = tuple(
-            (
-                self.create_subscription(msg_type, topic, callback, latest, callback_group=polled, raw=True),
-                callback,
-            )
-            for msg_type, topic, callback in (
-                (JointState, topics.JOINT_STATES, self._on_joint_state),
-                (JointTrajectory, topics.REFERENCE, self._on_reference),
-                (Skeletons, topics.SKELETONS, self._on_skeletons),
-            )
+        self._pending: dict[str, list] = {topics.JOINT_STATES: [], topics.REFERENCE: [], topics.SKELETONS: []}
+        self._js_sub = self.create_subscription(
+            JointState,
+            topics.JOINT_STATES,
+            lambda _: None,
+            latest,
+            callback_group=PolledCallbackGroup(),
+            raw=True,
         )
+        for msg_type, topic, convert in (
+            (JointTrajectory, topics.REFERENCE, self._reference_sample),
+            (Skeletons, topics.SKELETONS, self._skeleton_sample),
+        ):
+            self.create_subscription(
+                msg_type, topic, lambda m, t=topic, f=convert: self._spun_sample(t, f, m), latest
+            )
         self.status_pub = self.create_publisher(SafetyStatus, topics.SAFETY_STATUS, reliable)
         self.stop_pub = self.create_publisher(JointTrajectory, topics.STOP_TRAJECTORY, reliable)
         self.marker_pub = self.create_publisher(MarkerArray, topics.SSM_MARKERS, 10)
@@ -242,29 +247,48 @@ class SupervisorNode(Node):
         return from_ros_parameters(values)
 
     # ----- inputs (never raise) -----------------------------------------------------------------------
-    def _on_joint_state(self, msg: JointState) -> None:
+    # Each converter turns a message into an "apply" function that installs it as the cycle's input.
+    def _joint_state_sample(self, msg: JointState):
         stamp = stamp_to_s(msg.header.stamp)
         try:
             q, dq = joint_state_arrays(msg)
-            self._js = (q, dq, stamp, "")
+            value = (q, dq, stamp, "")
         except Exception as exc:  # a bad message is an input fault, not a crash
-            self._js = (None, None, stamp, f"malformed joint state: {exc}")
+            value = (None, None, stamp, f"malformed joint state: {exc}")
+        return lambda: setattr(self, "_js", value)
 
-    def _on_reference(self, msg: JointTrajectory) -> None:
+    def _reference_sample(self, msg: JointTrajectory):
         try:
-            self._reference = reference_window(msg)
+            window = reference_window(msg)
+            return lambda: setattr(self, "_reference", window)
         except Exception as exc:
-            self._reference = None
-            self._warn("reference", f"reference window ignored: {exc}")
+            text = f"reference window ignored: {exc}"
 
-    def _on_skeletons(self, msg: Skeletons) -> None:
-        self._sk_stamp = stamp_to_s(msg.header.stamp)
+            def ignore() -> None:
+                self._reference = None
+                self._warn("reference", text)
+
+            return ignore
+
+    def _skeleton_sample(self, msg: Skeletons):
+        stamp = stamp_to_s(msg.header.stamp)
         try:
-            self._skeletons = skeleton_arrays(msg)
-            self._sk_error = ""
+            value = (skeleton_arrays(msg), "")
         except (SkeletonError, ValueError, TypeError) as exc:
-            self._skeletons = no_people()
-            self._sk_error = str(exc)
+            value = (no_people(), str(exc))
+
+        def install() -> None:
+            self._sk_stamp = stamp
+            self._skeletons, self._sk_error = value
+
+        return install
+
+    def _spun_sample(self, topic: str, convert, msg) -> None:
+        """Executor callback of the reference and the skeletons: convert now, keep for the cycle."""
+        try:
+            self._pending[topic].append((stamp_to_s(msg.header.stamp), convert(msg)))
+        except Exception as exc:  # never raise from a callback: the input ages into a fault
+            self._warn(f"convert {topic}", f"sample of {topic} dropped: {exc}")
 
     # ----- the cycle ----------------------------------------------------------------------------------
     def _inputs(self, t0_s: float) -> CycleInputs:
@@ -285,9 +309,9 @@ class SupervisorNode(Node):
         )
 
     def _take_newest_inputs(self, t0_s: float) -> None:
-        """Take every sample that arrived since the last cycle (PolledCallbackGroup, serialized) and convert
-        only the newest one stamped before t0 (``usable_sample``); one stamped at t0 or later waits for the
-        next cycle.
+        """Install, for each input, the newest sample stamped before t0 (``usable_sample``); one stamped at
+        t0 or later waits for the next cycle. The joint states are taken here (serialized; only the one used
+        is converted), the others were converted by their callbacks.
 
         In sim time the tracker and the robot publish the samples of instant t0 together with the /clock
         that starts the cycle, so whether they are in yet is a race; leaving them to the next cycle makes
@@ -295,20 +319,27 @@ class SupervisorNode(Node):
         sample is stamped before t0 (it was captured before it was sent). A sample that cannot be taken or
         converted is dropped with a warning: its input then ages into a fault."""
         period_s = self.params.timing.period_s
-        for sub, callback in self._inputs_subs:
-            samples = self._held.pop(sub.topic_name, [])
+        js = self._pending[topics.JOINT_STATES]
+        try:
+            with self._js_sub.handle:
+                while (taken := self._js_sub.handle.take_message(JointState, True)) is not None:
+                    js.append((header_stamp_s(taken[0]), taken[0]))
+        except Exception as exc:
+            if self.context.ok():
+                self._warn("take joint states", f"joint states not taken: {exc}")
+        for topic, samples in self._pending.items():
+            use, held = usable_sample(samples, t0_s, period_s)
+            self._pending[topic] = [held] if held is not None else []
+            if use is None:
+                continue
             try:
-                with sub.handle:
-                    while (taken := sub.handle.take_message(sub.msg_type, True)) is not None:
-                        samples.append((header_stamp_s(taken[0]), taken[0]))
-                use, held = usable_sample(samples, t0_s, period_s)
-                if held is not None:
-                    self._held[sub.topic_name] = [held]
-                if use is not None:
-                    callback(deserialize_message(use[1], sub.msg_type))
+                apply = use[1]
+                if topic == topics.JOINT_STATES:
+                    apply = self._joint_state_sample(deserialize_message(apply, JointState))
+                apply()
             except Exception as exc:
                 if self.context.ok():
-                    self._warn(f"take {sub.topic_name}", f"sample of {sub.topic_name} dropped: {exc}")
+                    self._warn(f"use {topic}", f"sample of {topic} dropped: {exc}")
 
     def _on_cycle(self) -> None:
         wall_start = time.perf_counter()
