@@ -99,8 +99,8 @@ def test_supervisor_killed_robot_rests_within_t_r_plus_t_s_wc(tmp_path, processe
     from ssm_bringup.processes import ProcessSet
 
     domain = fresh_domain()
-    opts = CellOptions(rate=5.0, human="none", bag_dir=tmp_path / "bag",
-                       extra={"sim": {"lockstep_period_s": 0.0}})  # fmt: skip
+    # the cell's lockstep waits lockstep_timeout_s (wall) for the dead supervisor, then runs on without it
+    opts = CellOptions(rate=CELL_RATE, human="none", bag_dir=tmp_path / "bag")
     procs = ProcessSet(tmp_path / "logs", cell_environment(domain, tmp_path / "logs"))
     watcher = Watcher(domain)
     try:

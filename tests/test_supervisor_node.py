@@ -320,4 +320,7 @@ def test_cycle_inputs_are_the_newest_samples_stamped_before_t0() -> None:
     future = sample(2.0)
     assert usable_sample([late, future], t0_s=1.05, period_s=0.05) == (future, None)
     assert usable_sample([], t0_s=1.05, period_s=0.05) == (None, None)
+    assert usable_sample([now, soon], t0_s=1.05, period_s=0.05) == (soon, None)  # nothing older: no waiting
+    t0_s = 1_200_000_000 * 1e-9  # the node clock's t0 as a float is 1.2000000000000002 > 1.2
+    assert usable_sample([sample(1.2), sample(1.19)], t0_s=t0_s, period_s=0.05)[1][0] == pytest.approx(1.2)
     assert header_stamp_s(b"\x00\x01") == 0.0

@@ -79,9 +79,9 @@ PARAMETERS = (
     ),
     (
         "lockstep_start_settle_s",
-        2.0,
-        "sim time, lockstep_skeletons: once the cell is up, hold the clock at most this long (wall) more for"
-        " the first skeleton frame [s]",
+        1.0,
+        "sim time, lockstep: once the cell is up, hold the clock this long (wall) more, for the nodes to"
+        " match each other's topics (DDS discovery) [s]",
     ),
     (
         "clock_subscriber_timeout_s",
@@ -270,6 +270,7 @@ def _make_node_class():
             self.latest_status_ns = -1
             self.latest_skeleton_ns = -1  # lockstep also on the tracker (sim time), see _wait_lockstep
             self.skeletons_silent = False
+            self.status_silent = False  # lockstep: the supervisor did not answer within lockstep_timeout_s
             self.finished = threading.Event()
             self.exit_code = 0
             self.stats = LoopStats()
@@ -360,6 +361,7 @@ def _make_node_class():
                 self.inbox.append(("status", (bool(msg.clear_to_resume), stamp_ns)))
                 if stamp_ns > 0:  # an unstamped status must not engage (and stall) the lockstep
                     self.latest_status_ns = max(self.latest_status_ns, stamp_ns)
+                    self.status_silent = False
                     self.status_seen.set()
             except Exception as exc:
                 self.get_logger().error(f"unreadable safety status ignored: {exc}")
@@ -492,8 +494,8 @@ def _make_node_class():
             """Sim time, lockstep: publish /clock = origin every 50 ms (wall) until the cell is up: the
             supervisor's first status (its first cycle runs at the first /clock), with lockstep_skeletons a
             publisher of skeletons (tracker or replay), and every recorder of lockstep_start_recorders
-            subscribed to every published topic; then, with lockstep_skeletons, the first skeleton frame
-            (at most ``settle_s`` more: a replayed bag may begin later). Task time 0 is then the same instant for
+            subscribed to every published topic; then ``settle_s`` more, for the nodes to discover each other
+            (the supervisor must not miss the tracker's first frames). Task time 0 is then the same instant for
             every node however long each took to start, so two runs of a cell see the same sim-time history."""
             deadline = time.monotonic() + timeout_s
             settled_at = None
@@ -505,11 +507,7 @@ def _make_node_class():
                     and not self._topics_not_recorded()
                 ):
                     settled_at = time.monotonic() + settle_s
-                if settled_at is not None and (
-                    not self.lockstep_skeletons
-                    or self.latest_skeleton_ns >= 0
-                    or time.monotonic() >= settled_at
-                ):
+                if settled_at is not None and time.monotonic() >= settled_at:
                     return
                 if time.monotonic() > deadline:
                     self.get_logger().warning(
@@ -543,7 +541,7 @@ def _make_node_class():
             """The cell followed the robot to ``stamp_ns``: the supervisor's status of the cycle that began
             at or before ``stamp_ns - lockstep_ns`` came and, with lockstep_skeletons (once skeletons came and
             until they fall silent), a frame not older than ``skeleton_lag_ns``."""
-            if self.latest_status_ns < stamp_ns - lockstep_ns:
+            if self.latest_status_ns < stamp_ns - lockstep_ns and not self.status_silent:
                 return False
             if not self.lockstep_skeletons or self.latest_skeleton_ns < 0 or self.skeletons_silent:
                 return True
@@ -553,8 +551,9 @@ def _make_node_class():
             self, stamp_ns: int, lockstep_ns: int, skeleton_lag_ns: int, timeout_s: float
         ) -> None:
             """Sim time: wait until the cell caught up with ``stamp_ns`` (``_caught_up``), at most
-            ``timeout_s``; a tracker that does not answer in that time is left out until it publishes again
-            (a stopped tracker must not stall the cell: the supervisor reports it and stops the robot)."""
+            ``timeout_s``; a tracker or supervisor that does not answer in that time is left out until it
+            publishes again (a stopped node must not stall the cell: the supervisor reports a silent tracker
+            and stops the robot, the executor's watchdog stops it without the supervisor)."""
             deadline = time.monotonic() + timeout_s
             while not self._caught_up(stamp_ns, lockstep_ns, skeleton_lag_ns) and not self.finished.is_set():
                 self.status_seen.clear()
@@ -564,6 +563,9 @@ def _make_node_class():
                 if remaining <= 0.0:
                     if self.latest_status_ns >= stamp_ns - lockstep_ns:
                         self.skeletons_silent = True
+                    else:  # the executor's watchdog deals with a silent supervisor: do not crawl meanwhile
+                        self.status_silent = True
+                        self.get_logger().warning("lockstep: no status: running on without the supervisor")
                     return
                 self.status_seen.wait(min(remaining, 0.05))
 

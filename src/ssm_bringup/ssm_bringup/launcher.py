@@ -89,13 +89,20 @@ def executable(name: str) -> str:
 
 
 class Watcher:
-    """The launcher's own node: counts messages on the watched topics and keeps the latest statuses."""
+    """The launcher's own node: counts messages on the watched topics and keeps the latest statuses.
+
+    Its subscriptions are polled (``ssm_supervisor.node.PolledCallbackGroup``): ``spin_for`` takes what
+    arrived every 20 ms instead of running an executor callback per message (at several times real time
+    the cell publishes hundreds of watched messages a second)."""
+
+    POLL_PERIOD_S = 0.02
 
     def __init__(self, domain_id: int) -> None:
         import rclpy
         from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
         from ssm_interfaces.msg import SafetyStatus, Skeletons, TaskStatus
+
+        from ssm_supervisor.node import PolledCallbackGroup
 
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id, signal_handler_options=_no_signal_handlers())
@@ -103,22 +110,35 @@ class Watcher:
         self.counts = dict.fromkeys(WATCHED_TOPICS, 0)
         self.task = None
         self.safety = None
-        for topic, msg_type in zip(WATCHED_TOPICS, (TaskStatus, SafetyStatus, Skeletons), strict=True):
-            self.node.create_subscription(msg_type, topic, lambda m, t=topic: self._on(t, m), 10)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
+        polled = PolledCallbackGroup()
+        self._subs = [
+            self.node.create_subscription(msg_type, topic, lambda _: None, 10, callback_group=polled,
+                                          raw=topic == "/human/skeletons")  # only counted: not converted
+            for topic, msg_type in zip(WATCHED_TOPICS, (TaskStatus, SafetyStatus, Skeletons), strict=True)
+        ]  # fmt: skip
 
-    def _on(self, topic: str, msg) -> None:
-        self.counts[topic] += 1
-        if topic == "/panda/task_status":
-            self.task = msg
-        elif topic == "/ssm/status":
-            self.safety = msg
+    def _poll(self) -> None:
+        for sub in self._subs:
+            latest = None
+            with sub.handle:
+                while (taken := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
+                    self.counts[sub.topic_name] += 1
+                    latest = taken[0]
+            if latest is None:
+                continue
+            if sub.topic_name == "/panda/task_status":
+                self.task = latest
+            elif sub.topic_name == "/ssm/status":
+                self.safety = latest
 
     def spin_for(self, duration_s: float) -> None:
         end = time.monotonic() + duration_s
-        while time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=max(0.0, min(0.05, end - time.monotonic())))
+        while True:
+            self._poll()
+            remaining = end - time.monotonic()
+            if remaining <= 0.0:
+                return
+            time.sleep(min(self.POLL_PERIOD_S, remaining))
 
     def silent_topics(self) -> list[str]:
         return [t for t, n in self.counts.items() if n == 0]
@@ -126,7 +146,6 @@ class Watcher:
     def close(self) -> None:
         import rclpy
 
-        self.executor.shutdown()
         self.node.destroy_node()
         rclpy.shutdown(context=self.context)
 

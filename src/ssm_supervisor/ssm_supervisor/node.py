@@ -47,6 +47,8 @@ from ssm_supervisor.robot_model import JOINT_NAMES
 
 STOP_SAMPLE_PERIOD_S = 0.005  # stop trajectory points every 5 ms (exact reconstruction: quintic)
 WARN_THROTTLE_S = 2.0
+MAX_PENDING = 8  # converted samples kept per input between two cycles
+SAME_INSTANT_S = 1e-6  # stamps this close to t0 are of t0 (float seconds: 1200000000 ns * 1e-9 > 1.2)
 _ROS_TYPES = {
     "double": Parameter.Type.DOUBLE,
     "integer": Parameter.Type.INTEGER,
@@ -150,28 +152,31 @@ def header_stamp_s(data: bytes) -> float:
 
 
 def usable_sample(samples: list, t0_s: float, period_s: float) -> tuple[object | None, object | None]:
-    """Of ``samples`` [(stamp_s, sample), ...]: (the newest stamped before t0 or None, the newest stamped in
-    [t0, t0 + period] or None), each as its (stamp_s, sample) pair.
-
-    Samples stamped more than a period after t0 are usable: the cycle reports their clock mismatch."""
+    """Of ``samples`` [(stamp_s, sample), ...]: (the sample to use, the sample to hold for the next cycle),
+    each a (stamp_s, sample) pair or None. Used: the newest stamped before t0; held: the newest stamped in
+    [t0, t0 + period]. With nothing before t0 the held one is used at once (a sim-time robot running ahead
+    of the supervisor without lockstep). Samples stamped more than a period after t0 are usable: the cycle
+    reports their clock mismatch."""
     use = held = None
     for pair in samples:
         t = pair[0]
-        if t0_s <= t <= t0_s + period_s:
+        if t0_s - SAME_INSTANT_S <= t <= t0_s + period_s:
             if held is None or t >= held[0]:
                 held = pair
         elif use is None or t >= use[0]:
             use = pair
+    if use is None:
+        return held, None
     return use, held
 
 
 class PolledCallbackGroup(CallbackGroup):
-    """Subscriptions the executor never waits on nor runs: the cycle takes their newest sample itself.
+    """Subscriptions the executor never waits on nor runs: the cycle takes their samples itself.
 
-    The cycle needs only the latest joint state, reference and skeletons at its start t0. Letting the
-    executor run a Python callback for each of the 1 kHz joint states cost about half a core and delayed
-    the cycle behind a queue of them; with a keep-last depth-1 reader the middleware keeps the newest sample
-    until the cycle takes it (``SupervisorNode._take_newest_inputs``)."""
+    The cycle needs only the newest joint state before its start t0. Letting the executor run a Python
+    callback for each of the 1 kHz joint states cost about half a core and delayed the cycle behind a queue
+    of them; a keep-last reader keeps the newest few samples until the cycle takes them
+    (``SupervisorNode._take_newest_inputs``)."""
 
     def can_execute(self, entity) -> bool:
         return False
@@ -216,13 +221,14 @@ class SupervisorNode(Node):
             callback_group=PolledCallbackGroup(),
             raw=True,
         )
-        for msg_type, topic, convert in (
-            (JointTrajectory, topics.REFERENCE, self._reference_sample),
-            (Skeletons, topics.SKELETONS, self._skeleton_sample),
-        ):
-            self.create_subscription(
-                msg_type, topic, lambda m, t=topic, f=convert: self._spun_sample(t, f, m), latest
+        self._spun_subs = [
+            (self.create_subscription(msg_type, topic, lambda m, t=topic, f=convert: self._spun_sample(t, f, m),
+                                      latest), convert)
+            for msg_type, topic, convert in (
+                (JointTrajectory, topics.REFERENCE, self._reference_sample),
+                (Skeletons, topics.SKELETONS, self._skeleton_sample),
             )
+        ]  # fmt: skip
         self.status_pub = self.create_publisher(SafetyStatus, topics.SAFETY_STATUS, reliable)
         self.stop_pub = self.create_publisher(JointTrajectory, topics.STOP_TRAJECTORY, reliable)
         self.marker_pub = self.create_publisher(MarkerArray, topics.SSM_MARKERS, 10)
@@ -286,7 +292,9 @@ class SupervisorNode(Node):
     def _spun_sample(self, topic: str, convert, msg) -> None:
         """Executor callback of the reference and the skeletons: convert now, keep for the cycle."""
         try:
-            self._pending[topic].append((stamp_to_s(msg.header.stamp), convert(msg)))
+            pending = self._pending[topic]
+            pending.append((stamp_to_s(msg.header.stamp), convert(msg)))
+            del pending[:-MAX_PENDING]  # a cycle that does not come (clock stopped) must not pile them up
         except Exception as exc:  # never raise from a callback: the input ages into a fault
             self._warn(f"convert {topic}", f"sample of {topic} dropped: {exc}")
 
@@ -311,7 +319,8 @@ class SupervisorNode(Node):
     def _take_newest_inputs(self, t0_s: float) -> None:
         """Install, for each input, the newest sample stamped before t0 (``usable_sample``); one stamped at
         t0 or later waits for the next cycle. The joint states are taken here (serialized; only the one used
-        is converted), the others were converted by their callbacks.
+        is converted); the others were converted by their callbacks, or are taken here if they arrived
+        after the executor's last pass (it runs a ready timer before ready subscriptions).
 
         In sim time the tracker and the robot publish the samples of instant t0 together with the /clock
         that starts the cycle, so whether they are in yet is a race; leaving them to the next cycle makes
@@ -324,9 +333,14 @@ class SupervisorNode(Node):
             with self._js_sub.handle:
                 while (taken := self._js_sub.handle.take_message(JointState, True)) is not None:
                     js.append((header_stamp_s(taken[0]), taken[0]))
+            # what arrived for the spun inputs but the executor has not run yet (it runs a ready timer first)
+            for sub, convert in self._spun_subs:
+                with sub.handle:
+                    while (taken := sub.handle.take_message(sub.msg_type, False)) is not None:
+                        self._spun_sample(sub.topic_name, convert, taken[0])
         except Exception as exc:
             if self.context.ok():
-                self._warn("take joint states", f"joint states not taken: {exc}")
+                self._warn("take inputs", f"inputs not taken: {exc}")
         for topic, samples in self._pending.items():
             use, held = usable_sample(samples, t0_s, period_s)
             self._pending[topic] = [held] if held is not None else []
