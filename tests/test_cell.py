@@ -192,3 +192,39 @@ def test_two_cells_with_different_domains_do_not_see_each_other(tmp_path) -> Non
         or np.all(np.asarray(alone.human.confidence) == 0)
         or alone.human.keypoints.shape[1] == 0
     )
+
+
+def test_sigterm_to_the_launcher_stops_every_node_and_keeps_the_bag(tmp_path, processes) -> None:
+    """`timeout ssm-cell ...` or a CI job's kill must not leave the cell's nodes running."""
+    import sys
+
+    out, domain = tmp_path / "cell", fresh_domain()
+    launcher = processes.start(
+        str(Path(sys.executable).parent / "ssm-cell"), "run", "--human", "none", "--rate", str(CELL_RATE),
+        "--out", str(out), "--no-plot", "--domain-id", str(domain), name="ssm-cell",
+        env={"PYTHONUNBUFFERED": "1"},  # its progress lines reach the log at once
+    )  # fmt: skip
+    deadline = time.monotonic() + 120
+    while "all nodes up" not in launcher.log_path.read_text():
+        assert launcher.poll() is None and time.monotonic() < deadline, launcher.log_path.read_text()
+        time.sleep(0.2)
+    time.sleep(1.0)
+    os.kill(launcher.pid, signal.SIGTERM)  # the launcher alone, not its process group
+    assert launcher.wait(timeout=60) == 1
+    assert "interrupted" in launcher.log_path.read_text()
+
+    def cell_processes() -> list[int]:
+        """Processes of this cell's ROS domain (the nodes inherit the launcher's ROS_DOMAIN_ID)."""
+        mark = f"ROS_DOMAIN_ID={domain}".encode()
+        pids = []
+        for proc in Path("/proc").iterdir():
+            try:
+                if proc.name.isdigit() and mark in (proc / "environ").read_bytes().split(b"\0"):
+                    pids.append(int(proc.name))
+            except OSError:
+                continue
+        return pids
+
+    assert cell_processes() == [], "nodes of the cell still running after the launcher's SIGTERM"
+    assert (out / "bag" / "metadata.yaml").is_file()
+    assert any(True for _ in iter_raw_messages(out / "bag", ["/panda/task_status"]))
