@@ -41,21 +41,6 @@ ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "build" / "bench" / "supervisor.json"
 CONFIG = ROOT / "src" / "ssm_bringup" / "config"
 
-# Paper Tables III and IV (shared/reference/paper_results.json, nominal_task): joint waypoints [rad].
-WAYPOINTS = {
-    "A": [
-        [-1.846, 0.632, -0.290, -1.626, 0.126, 2.268, -0.036],
-        [-1.553, 0.689, 0.497, -1.473, 0.566, 2.746, 0.128],
-        [-0.485, 0.763, 0.846, -2.340, 0.512, 2.565, 0.287],
-        [-0.974, 0.0174, -0.509, -1.851, -1.591, 1.019, 0.226],
-    ],
-    "B": [
-        [-1.266, 0.937, 0.027, -1.565, -0.033, 2.405, -0.427],
-        [-1.318, 0.376, 0.042, -1.608, 0.003, 1.978, 1.222],
-        [-1.955, 0.256, -0.388, -1.961, 0.090, 2.273, -0.240],
-        [-1.853, 1.092, -0.067, -1.367, 0.109, 2.477, -1.894],
-    ],
-}
 SEGMENT_S = 2.5  # paper Tables III and IV
 PERIOD_S = 0.05  # 20 Hz supervisor (paper section 3.1)
 REFERENCE_STEP_S, REFERENCE_SPAN_S = 0.005, 0.25  # /panda/reference (COMMON brief)
@@ -85,16 +70,18 @@ BODY = {
 
 
 def task(key: str):
-    """The nominal task as a function t -> (q, dq, ddq), periodic with 4 x 2.5 s."""
-    from ssm_supervisor.quintic import Quintic
+    """The nominal task (panda_sim_bridge's test_A / test_B: paper Tables III and IV) as a function
+    t -> (q, dq, ddq), periodic with one task cycle (4 x 2.5 s)."""
+    from panda_sim_bridge.tasks import load_task
 
-    wp = np.array(WAYPOINTS[key])
-    segments = [Quintic.rest_to_rest(wp[i], wp[(i + 1) % 4], SEGMENT_S) for i in range(4)]
+    nominal = load_task(f"test_{key}")
+    per_cycle = len(nominal.segments) // nominal.cycles
+    segments, knots = nominal.segments[:per_cycle], nominal.knots_s[: per_cycle + 1]
 
     def state(t: float):
-        t = t % (4 * SEGMENT_S)
-        k = min(int(t // SEGMENT_S), 3)
-        return segments[k].state(t - k * SEGMENT_S)
+        t = t % knots[-1]
+        k = min(int(np.searchsorted(knots, t, side="right")) - 1, per_cycle - 1)
+        return segments[k].state(t - knots[k])
 
     return state
 
@@ -289,7 +276,9 @@ def distance_step(n_calls: int) -> dict:
     from ssm_supervisor.robot_model import PandaModel
 
     model = PandaModel()
-    robot = model.capsule_points(np.array(WAYPOINTS["A"][0]))
+    from panda_sim_bridge.tasks import load_task
+
+    robot = model.capsule_points(load_task("test_A").q_start)
     rng = np.random.default_rng(0)
     out = {}
     for people in (1, 4, 16):
