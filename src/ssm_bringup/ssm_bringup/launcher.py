@@ -27,6 +27,7 @@ import os
 import random
 import signal
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from datetime import datetime
@@ -37,6 +38,7 @@ from ssm_bringup.config import config_dir
 from ssm_bringup.processes import ChildProcess, ProcessSet
 
 EXIT_OK, EXIT_NODE_DIED, EXIT_TIMEOUT, EXIT_USAGE = 0, 1, 3, 2
+_STOP_REQUEST = threading.Event()  # set by Ctrl-C / SIGTERM / SIGHUP once main() installed the handlers
 STARTUP_TIMEOUT_S = 60.0
 WATCHED_TOPICS = ("/panda/task_status", "/ssm/status", "/human/skeletons")
 FINITE_NODES = ("replay",)  # exit 0 once their bag is played: not a failure
@@ -210,11 +212,17 @@ def run_cell(
     return report
 
 
+def _check_stop_request() -> None:
+    if _STOP_REQUEST.is_set():
+        raise KeyboardInterrupt("stop requested by a signal")
+
+
 def _watch(watcher: Watcher, procs: ProcessSet, time_limit_s: float, say, report: CellReport) -> CellReport:
     """Wait for the topics, then for the task to finish; report a dead node at once."""
     start = time.monotonic()
     while watcher.silent_topics():
         watcher.spin_for(0.2)
+        _check_stop_request()
         dead = procs.first_dead(FINITE_NODES)
         if dead is not None:
             report.exit_code, report.message = EXIT_NODE_DIED, dead_node_message(dead)
@@ -228,6 +236,7 @@ def _watch(watcher: Watcher, procs: ProcessSet, time_limit_s: float, say, report
     tty = sys.stdout.isatty()
     while True:
         watcher.spin_for(0.1)
+        _check_stop_request()
         wall = time.monotonic() - start
         dead = procs.first_dead(FINITE_NODES)
         if dead is not None:
@@ -297,20 +306,21 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
-def _interrupt_on_terminate() -> None:
-    """SIGTERM and SIGHUP stop the cell like Ctrl-C (every node stopped, the bag kept), not the launcher
-    alone (which would leave its nodes running)."""
+def _stop_on_signals() -> None:
+    """Ctrl-C, SIGTERM and SIGHUP stop the cell (every node stopped, the bag kept), not the launcher alone
+    (which would leave its nodes running). The handler only sets a flag that the watch loop checks: an
+    exception raised by the handler inside an rclpy call would surface as an unrelated error."""
 
-    def interrupt(signum, _frame):
-        raise KeyboardInterrupt(signal.Signals(signum).name)
+    def request_stop(signum, _frame):
+        _STOP_REQUEST.set()
 
-    for sig in (signal.SIGTERM, signal.SIGHUP):
-        signal.signal(sig, interrupt)
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, request_stop)
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
-    _interrupt_on_terminate()
+    _stop_on_signals()
     try:
         options = CellOptions(
             approach=args.approach, solver=args.solver, test=args.test, participant=args.participant,
