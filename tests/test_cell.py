@@ -24,7 +24,7 @@ from ssm_bringup.launcher import EXIT_OK, run_cell
 # In `make test`; `make test-cell` runs only these. Sim-time cells are deterministic (ssm_bringup README).
 pytestmark = [pytest.mark.ros, pytest.mark.cell]
 
-T_R_S, T_S_WC_S, PERIOD_S = 0.05, 0.40, 0.05
+T_R_S, PERIOD_S = 0.05, 0.05
 T_S_LONGEST_S = 1.0  # a stop lengthened where t_s,wc is infeasible (optimal.yaml, t_s_extend_max_s)
 # Sim time at 3x real time: fast, and leaves the cell's five processes time on two cores (at "as fast as
 # possible" a starved tracker can make skeletons stale, a fault that stops the robot).
@@ -58,10 +58,6 @@ def status_reasons(bag_dir: Path) -> list[str]:
     with open(resolve_mcap_path(bag_dir), "rb") as handle:
         reader = make_reader(handle, decoder_factories=[DecoderFactory()])
         return [msg.reason for _, _, _, msg in reader.iter_decoded_messages(topics=["/ssm/status"])]
-
-
-def moving(arrays, threshold_rad_s: float = 1e-3) -> np.ndarray:
-    return np.abs(arrays.joints.velocity).max(axis=1) > threshold_rad_s
 
 
 def test_no_human_task_takes_its_nominal_time(tmp_path) -> None:
