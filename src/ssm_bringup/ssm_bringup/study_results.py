@@ -38,16 +38,7 @@ SCHEMA = "ssm_study_results/1"
 # (compared with the same published C-ACT-WS; README "Study" explains the two readings).
 TABLE_METRICS = PAPER_METRICS + (C_ACT_WS_OF_HUMAN,)
 PAPER_KEY = {C_ACT_WS_OF_HUMAN: "C_ACT_WS_pct"}
-ORDERING_TARGETS = (
-    "t_s_s",
-    "r_sz1_m",
-    "r_sz2_m",
-    "r_sz3_m",
-    "r_sz4_m",
-    "T_TIME_s",
-    "R_IDLE_pct",
-    "C_ACT_WS_pct",
-)
+ORDERING_TARGETS = tuple(m for m in PAPER_METRICS if m != "R_STOPS_n")  # orderings the study targets
 EXACT_TOLERANCE = 1e-9
 
 
