@@ -31,6 +31,11 @@ T_S_LONGEST_S = 1.0  # a stop lengthened where t_s,wc is infeasible (optimal.yam
 CELL_RATE = 3.0
 
 
+# topics published on a fixed sim-time grid: a gap in their stamps is a message the recorder lost
+PERIODIC_TOPICS_S = {"/joint_states": 0.001, "/panda/reference": 0.01, "/panda/task_status": 0.02,
+                     "/ssm/status": 0.05, "/human/skeletons": 1 / 30}  # fmt: skip
+
+
 def fresh_domain() -> int:
     return random.SystemRandom().randint(101, 230)
 
@@ -45,7 +50,23 @@ def cell(tmp_path: Path, name: str, time_limit_s: float = 240.0, **options):
         f"--- {p.name}\n{p.read_text()[-3000:]}" for p in sorted((tmp_path / name / "logs").glob("*.log"))
     )
     assert report.exit_code == EXIT_OK, f"{report.message}\n{logs}"
+    assert not lost_messages(report.bag_dir), (
+        f"messages lost in the bag: {lost_messages(report.bag_dir)}\n{logs}"
+    )
     return report, read_bag(report.bag_dir)
+
+
+def lost_messages(bag_dir: Path) -> dict[str, int]:
+    """Messages missing from the periodic topics of a bag (nothing recorded may be lost, however loaded
+    the machine: the sim-time lockstep waits for the recorder)."""
+    from panda_sim_bridge.node import raw_stamp_ns
+
+    lost = {}
+    for topic, period_s in PERIODIC_TOPICS_S.items():
+        stamps_s = np.array([raw_stamp_ns(m.data) for m in iter_raw_messages(bag_dir, [topic])]) * 1e-9
+        steps = np.diff(np.round(stamps_s / period_s).astype(np.int64))
+        lost[topic] = int((steps[steps > 1] - 1).sum())
+    return {topic: n for topic, n in lost.items() if n}
 
 
 def status_reasons(bag_dir: Path) -> list[str]:
@@ -159,8 +180,9 @@ def test_replayed_skeletons_give_the_same_stop_decisions(tmp_path) -> None:
     )
     a = np.asarray(original.safety.t_s)[np.asarray(original.safety.stop_requested, dtype=bool)]
     b = np.asarray(replayed.safety.t_s)[np.asarray(replayed.safety.stop_requested, dtype=bool)]
-    assert len(a) == len(b) >= 1
-    assert np.abs(a - b).max() <= PERIOD_S + 1e-6
+    # sim time in lockstep: the same inputs in every cycle, so the very same decisions (not one cycle apart)
+    assert len(a) >= 1 and a.tolist() == b.tolist(), f"stops at {a.tolist()} and, replayed, at {b.tolist()}"
+    assert replayed_report.message == report.message
 
 
 def test_two_cells_with_different_domains_do_not_see_each_other(tmp_path) -> None:

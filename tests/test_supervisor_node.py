@@ -73,6 +73,7 @@ class FakeCell:
         self.publish_skeletons = True
         self.nan_joints = False
         self.malformed_skeleton = False
+        self.last_frame_ms = -1  # tick of the newest skeleton frame published
 
     def _on_status(self, msg) -> None:
         self.statuses.append(msg)
@@ -137,6 +138,7 @@ class FakeCell:
             self.ref_pub.publish(self._reference(stamp))
         if tick % 33 == 0 and self.publish_skeletons:
             self.sk_pub.publish(self._skeletons(stamp))
+            self.last_frame_ms = tick
 
     def _reference(self, _stamp):
         from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
@@ -173,11 +175,12 @@ class FakeCell:
         return msg
 
 
-@pytest.fixture
-def cell(ros_node, processes):
+def start_cell(ros_node, processes, *parameters: str) -> FakeCell:
+    """The supervisor in sim time (``parameters``: more ``-p name:=value``) and the fake cell around it."""
+    overrides = [arg for p in parameters for arg in ("-p", p)]
     proc = processes.start(
         SUPERVISOR,
-        "--ros-args", "--params-file", str(PARAMS), "-p", "use_sim_time:=true",
+        "--ros-args", "--params-file", str(PARAMS), "-p", "use_sim_time:=true", *overrides,
         name="supervisor",
     )  # fmt: skip
     fake = FakeCell(ros_node)
@@ -185,6 +188,11 @@ def cell(ros_node, processes):
     fake.proc = proc
     fake.processes = processes
     return fake
+
+
+@pytest.fixture
+def cell(ros_node, processes):
+    return start_cell(ros_node, processes)
 
 
 def stamp_s(stamp) -> float:
@@ -284,6 +292,30 @@ def test_resume_only_after_the_hold_time(cell) -> None:
     assert held_s >= 0.5 - 1e-6  # hysteresis: the check passed for the hold time before clearing
     cell.step(100)
     assert cell.sim.status().state_name in ("resuming", "running")
+
+
+@pytest.mark.ros
+def test_lockstep_cycle_waits_for_the_skeleton_the_robot_waited_for(ros_node, processes) -> None:
+    """Sim time, lockstep: the cycle at t0 uses the frame stamped at or after t0 - lag even when it comes
+    after the /clock of t0 (the robot had it; this node's copy was overtaken)."""
+    from ssm_supervisor.node import s_to_stamp
+
+    cell = start_cell(ros_node, processes, "lockstep_skeleton_lag_s:=0.04", "lockstep_timeout_s:=10.0")
+    assert cell.step_until(cell.cleared, 3000)
+    cell.publish_skeletons = False
+    # the first cycle start more than 40 ms after the last frame (the cycle before it still has its frame)
+    t0_ms = ((cell.last_frame_ms + 40) // 50 + 1) * 50
+    cell.step(t0_ms - int(round(cell.t_s * 1000)))  # up to and with the /clock of t0: the cycle waits
+    deadline = time.monotonic() + 0.3
+    while time.monotonic() < deadline:
+        cell.executor.spin_once(timeout_sec=0.01)
+    assert not any(round(stamp_s(s.header.stamp) * 1000) == t0_ms for s in cell.statuses), "did not wait"
+    cell.sk_pub.publish(cell._skeletons(s_to_stamp((t0_ms - 20) * 1e-3)))
+    cell.publish_skeletons = True
+    cell.step(60)
+    status = next(s for s in cell.statuses if round(stamp_s(s.header.stamp) * 1000) == t0_ms)
+    assert status.skeleton_age_ms == pytest.approx(20.0, abs=0.01)
+    assert status.state_name != "fault", status.reason
 
 
 def test_invalid_parameter_file_exits_non_zero_naming_the_parameter(tmp_path, processes) -> None:

@@ -9,6 +9,11 @@ clock). SIGINT and SIGTERM only set a flag; the main thread then stops the execu
 the file always gets its summary. Run metadata (approach, participant, test, seed, parameters file, version)
 is stored as an MCAP metadata record. At exit, messages per topic are logged.
 
+Progress: every ``progress_period_s`` of its clock the recorder publishes ``~/progress`` (std_msgs/Header,
+stamp = receive time of the newest message written; not recorded). A sim-time cell's robot waits for it
+(panda_sim_bridge ``lockstep_recorders``), so that a recorder on a loaded machine falls behind by a bounded
+amount and its queues never overflow: nothing is lost however slow the machine.
+
 Parameters (``--ros-args -p name:=value``):
 
 =====================  =========================  ============================================================
@@ -21,6 +26,7 @@ discovery_period_s     0.5                        graph polling period [s]
 qos_depth              1000                       subscription queue depth (1 s of /joint_states)
 chunk_size_bytes       1048576                    MCAP chunk size (uncompressed)
 flush_period_s         1.0                        at most this much is lost on a crash [s]
+progress_period_s      0.05                       ``~/progress`` period, node clock [s]; 0 = none
 fsync                  false                      fsync after every flush (power-loss safety)
 executor               ``events``                 ``events`` (rclpy EventsExecutor) or ``single``
 approach, participant, test, seed, software_version, parameters_file: run metadata (strings; the file's text
@@ -45,6 +51,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from std_msgs.msg import Header
 
 from .bag_metadata import qos_profile
 from .bag_writer import SOFTWARE_VERSION, BagWriteError, BagWriter
@@ -113,6 +120,7 @@ class RecorderNode(Node):
         flush_period_s = float(self.declare_parameter("flush_period_s", 1.0).value)
         fsync = bool(self.declare_parameter("fsync", False).value)
         self.executor_kind = str(self.declare_parameter("executor", "events").value)
+        self.progress_period_ns = int(float(self.declare_parameter("progress_period_s", 0.05).value) * 1e9)
         any_type = ParameterDescriptor(dynamic_typing=True)  # participant:=4 and seed:=7 arrive as integers
         metadata = {key: str(self.declare_parameter(key, "", any_type).value) for key in RUN_METADATA_KEYS}
         metadata["software_version"] = metadata["software_version"] or f"fluency_logger {SOFTWARE_VERSION}"
@@ -138,6 +146,13 @@ class RecorderNode(Node):
         self.received: dict[str, int] = {}
         self.errors = 0
         self.closed = False
+        self.progress_pub = None
+        self.next_progress_ns = 0
+        if self.progress_period_ns > 0:
+            self.progress_pub = self.create_publisher(
+                Header, "~/progress", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+            )
+            self.exclude.add(self.progress_pub.topic_name)
         self.discover()
         # discovery and flushing on the steady clock: in sim time /clock may stand still (a lockstep cell holds
         # it at its start until every node is up), and new topics must be subscribed meanwhile
@@ -209,10 +224,18 @@ class RecorderNode(Node):
                     return
                 self.bag.write(channel_id, data, receive_ns)
             self.received[topic] += 1
+            if self.progress_pub is not None and receive_ns >= self.next_progress_ns:
+                self.next_progress_ns = receive_ns + self.progress_period_ns
+                self.publish_progress(receive_ns)
         except Exception as err:  # a callback must never raise: count and report
             self.errors += 1
             if self.errors <= 5:
                 self.get_logger().error(f"write failed on {topic}: {err}")
+
+    def publish_progress(self, recorded_ns: int) -> None:
+        msg = Header()
+        msg.stamp.sec, msg.stamp.nanosec = divmod(int(recorded_ns), 1_000_000_000)
+        self.progress_pub.publish(msg)
 
     def on_timer(self) -> None:
         try:

@@ -171,15 +171,16 @@ class ReplayNode(Node):
         self.clock_publisher.publish(msg)
 
     def play_on_clock(self, stop: threading.Event, spin) -> None:
-        """``follow_clock``: publish each message once the node clock reaches its publish time."""
+        """``follow_clock``: publish each message once the node clock reaches its publish time. Woken by
+        each /clock message (``spin`` blocks until a callback ran), not by polling: a busy replay node is
+        the first one the scheduler of a loaded machine holds back."""
         index = 0
         while index < len(self.messages) and not stop.is_set():
             now_ns = self.get_clock().now().nanoseconds
             while index < len(self.messages) and self.messages[index].publish_time_ns <= now_ns:
                 self.publish(self.messages[index])
                 index += 1
-            spin()
-            time.sleep(0.0005)
+            spin(0.05)
         self.get_logger().info(f"replay finished: {self.published} published, {self.errors} errors")
 
     def play(self, stop: threading.Event, spin) -> None:
@@ -201,7 +202,7 @@ class ReplayNode(Node):
                 if self.clock_publisher is not None and now >= next_clock:
                     self.publish_clock_at(playback_ns)
                     next_clock = now + 1.0 / self.clock_rate_hz
-                spin()
+                spin(0.0)
                 if index < len(self.messages):
                     due = wall0 + (self.messages[index].log_time_ns - t_bag0) / (self.rate * 1e9)
                     wake = min(due, next_clock) if self.clock_publisher is not None else due
@@ -234,7 +235,7 @@ def main(args=None) -> None:
             if now >= deadline and (matched or now >= wait_until):
                 break
             executor.spin_once(timeout_sec=0.05)
-        node.play(stop, lambda: executor.spin_once(timeout_sec=0.0))
+        node.play(stop, lambda timeout_s: executor.spin_once(timeout_sec=timeout_s))
     except (BagError, ValueError, ImportError, AttributeError) as err:
         print(f"replay: {err}")
     finally:

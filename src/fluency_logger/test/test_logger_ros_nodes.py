@@ -151,7 +151,10 @@ def test_sigterm_closes_the_bag_and_discovery_records_new_topics(
 
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
+    from std_msgs.msg import Header
 
+    progress: list = []  # ~/progress: the newest instant recorded (what a sim-time lockstep waits for)
+    ros_node.create_subscription(Header, "/recorder/progress", progress.append, 10)
     bag = tmp_path / "all"
     recorder = processes.start(sys.executable, "-m", "fluency_logger.recorder_node", "--ros-args",
                                "-p", f"output:={bag}", name="recorder_all")  # fmt: skip
@@ -160,6 +163,7 @@ def test_sigterm_closes_the_bag_and_discovery_records_new_topics(
         JointState, "/late/joint_states", QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
     )
     assert _wait_for_subscribers(ros_node, spin, [pub]), processes.output(recorder)
+    sent_ns = time.time_ns()
     for i in range(10):
         pub.publish(JointState(name=["j"], position=[float(i)]))
         spin(ros_node, lambda: False, 0.01)
@@ -168,6 +172,10 @@ def test_sigterm_closes_the_bag_and_discovery_records_new_topics(
     run = read_bag(bag)  # complete: no allow_truncated needed
     assert not run.truncated and run.joints.position[:, 0].tolist() == [float(i) for i in range(10)]
     assert run.topics["/late/joint_states"] == ("sensor_msgs/msg/JointState", 10)
+    assert progress, "no ~/progress from the recorder"
+    stamps_ns = [m.stamp.sec * 1_000_000_000 + m.stamp.nanosec for m in progress]
+    assert stamps_ns == sorted(stamps_ns) and stamps_ns[-1] >= sent_ns  # receive times (system clock here)
+    assert "/recorder/progress" not in run.topics  # its own progress is not recorded
 
 
 def test_parse_remaps() -> None:

@@ -64,7 +64,12 @@ PARAMETERS = (
         "sim time, lockstep_skeletons: the newest skeleton frame may lag the robot by at most this [s] (a"
         " 30 Hz camera period and a /clock period)",
     ),
-    ("lockstep_timeout_s", 1.0, "sim time: longest wall-clock wait for a status in lockstep [s]"),
+    (
+        "lockstep_timeout_s",
+        1.0,
+        "sim time: longest wall-clock wait for the supervisor, the skeletons or a recorder in lockstep, after"
+        " which it is left out until it publishes again [s]",
+    ),
     (
         "lockstep_start_timeout_s",
         30.0,
@@ -72,10 +77,18 @@ PARAMETERS = (
         " with lockstep_skeletons a skeleton publisher is up), at most this long [s]",
     ),
     (
-        "lockstep_start_recorders",
+        "lockstep_recorders",
         [""],
-        "sim time, lockstep: also hold the clock until each of these nodes (recorders) subscribes to every"
-        " topic that has a publisher (not /rosout, /parameter_events); empty = none",
+        "sim time, lockstep: recorders (fluency_logger recorder node names) the lockstep waits for: the clock"
+        " is held at the start until each subscribes to every topic that has a publisher (not /rosout,"
+        " /parameter_events), and the robot does not step past t until each reported on /<name>/progress that"
+        " it recorded up to t - lockstep_recorder_lag_s; empty = none",
+    ),
+    (
+        "lockstep_recorder_lag_s",
+        0.25,
+        "sim time, lockstep_recorders: a recorder may lag the robot by at most this [s] (its queues hold 1 s of"
+        " /joint_states)",
     ),
     (
         "lockstep_start_settle_s",
@@ -219,6 +232,13 @@ class LoopStats:
         }
 
 
+def raw_stamp_ns(data: bytes) -> int:
+    """header.stamp [ns] of a serialized (CDR) message that begins with a std_msgs/Header: bytes 4..12 after
+    the encapsulation header."""
+    sec, nanosec = struct.unpack_from("<iI", data, 4)
+    return sec * 1_000_000_000 + nanosec
+
+
 def _make_node_class():
     """The rclpy Node subclass (built lazily so that ``sim --help`` needs no ROS import)."""
     from rcl_interfaces.msg import ParameterDescriptor
@@ -227,6 +247,7 @@ def _make_node_class():
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
     from ssm_interfaces.msg import SafetyStatus, TaskStatus
+    from std_msgs.msg import Header
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
     from panda_sim_bridge.arm import ArmConfig
@@ -271,6 +292,10 @@ def _make_node_class():
             self.latest_skeleton_ns = -1  # lockstep also on the tracker (sim time), see _wait_lockstep
             self.skeletons_silent = False
             self.status_silent = False  # lockstep: the supervisor did not answer within lockstep_timeout_s
+            # lockstep_recorders: name -> newest instant it reported recorded (ns; -1 none yet); silent ones
+            self.recorders = [str(n) for n in p["lockstep_recorders"] if str(n)] if self.sim_time else []
+            self.recorded_ns = dict.fromkeys(self.recorders, -1)
+            self.recorders_silent: set[str] = set()
             self.finished = threading.Event()
             self.exit_code = 0
             self.stats = LoopStats()
@@ -287,6 +312,11 @@ def _make_node_class():
                 from ssm_interfaces.msg import Skeletons
 
                 self.create_subscription(Skeletons, topics.SKELETONS, self._on_skeletons, reliable, raw=True)
+            for name in self.recorders:
+                self.create_subscription(
+                    Header, topics.recorder_progress(name), lambda data, n=name: self._on_progress(n, data), reliable,
+                    raw=True,
+                )  # fmt: skip
             self._js = JointState(name=list(JOINT_NAMES))
             self._ref = JointTrajectory(joint_names=list(JOINT_NAMES))
             self._ref_points = []
@@ -344,16 +374,26 @@ def _make_node_class():
                 self.inbox.append(("malformed", str(exc)))
 
         def _on_skeletons(self, data: bytes) -> None:
-            """Raw Skeletons: only the header stamp (CDR bytes 4..12) matters, for the lockstep."""
+            """Raw Skeletons: only the header stamp matters, for the lockstep."""
             try:
-                sec, nanosec = struct.unpack_from("<iI", data, 4)
-                stamp_ns = sec * 1_000_000_000 + nanosec
+                stamp_ns = raw_stamp_ns(data)
                 if stamp_ns > 0:
                     self.latest_skeleton_ns = max(self.latest_skeleton_ns, stamp_ns)
                     self.skeletons_silent = False
                     self.status_seen.set()
             except Exception as exc:
                 self.get_logger().error(f"unreadable skeletons ignored by the lockstep: {exc}")
+
+        def _on_progress(self, name: str, data: bytes) -> None:
+            """Raw std_msgs/Header of a recorder's progress: the newest instant it recorded."""
+            try:
+                stamp_ns = raw_stamp_ns(data)
+                if stamp_ns > 0:
+                    self.recorded_ns[name] = max(self.recorded_ns[name], stamp_ns)
+                    self.recorders_silent.discard(name)
+                    self.status_seen.set()
+            except Exception as exc:
+                self.get_logger().error(f"unreadable progress of {name} ignored by the lockstep: {exc}")
 
         def _on_status(self, msg) -> None:
             try:
@@ -434,7 +474,11 @@ def _make_node_class():
             wall_period_ns = DT_NS / self.rate if self.rate > 0.0 else 0.0
             lockstep_ns = int(float(p["lockstep_period_s"]) * 1e9) if self.sim_time else 0
             clock_every = max(int(round(float(p["clock_period_s"]) * 1000.0)), 1)
-            skeleton_lag_ns = int(float(p["lockstep_skeleton_lag_s"]) * 1e9)
+            lags_ns = {
+                "status": lockstep_ns,
+                "skeletons": int(float(p["lockstep_skeleton_lag_s"]) * 1e9),
+                "recorder": int(float(p["lockstep_recorder_lag_s"]) * 1e9),
+            }
             lockstep_timeout = float(p["lockstep_timeout_s"])
             max_ticks = int(round(float(p["max_duration_s"]) * 1000.0))
             exit_on_done = bool(p["exit_on_done"])
@@ -461,7 +505,7 @@ def _make_node_class():
                 t_wake = time.monotonic_ns()
                 stamp_ns = self.origin_ns + k * DT_NS
                 if lockstep_ns and self.latest_status_ns >= 0:
-                    self._wait_lockstep(stamp_ns, lockstep_ns, skeleton_lag_ns, lockstep_timeout)
+                    self._wait_lockstep(stamp_ns, lags_ns, lockstep_timeout)
                 self._drain_inbox()
                 if k > 0:
                     sim.step()
@@ -493,7 +537,7 @@ def _make_node_class():
         def _hold_clock_at_origin(self, timeout_s: float, settle_s: float) -> None:
             """Sim time, lockstep: publish /clock = origin every 50 ms (wall) until the cell is up: the
             supervisor's first status (its first cycle runs at the first /clock), with lockstep_skeletons a
-            publisher of skeletons (tracker or replay), and every recorder of lockstep_start_recorders
+            publisher of skeletons (tracker or replay), and every recorder of lockstep_recorders
             subscribed to every published topic; then ``settle_s`` more, for the nodes to discover each other
             (the supervisor must not miss the tracker's first frames). Task time 0 is then the same instant for
             every node however long each took to start, so two runs of a cell see the same sim-time history."""
@@ -520,13 +564,15 @@ def _make_node_class():
                 self.status_seen.wait(0.05)
 
         def _topics_not_recorded(self) -> list[str]:
-            """Topics with a publisher that a node of lockstep_start_recorders does not subscribe to yet."""
-            recorders = {str(n) for n in self.p["lockstep_start_recorders"] if str(n)}
+            """Topics with a publisher that a node of lockstep_recorders does not subscribe to yet (their own
+            progress topics aside: a recorder does not record them)."""
+            recorders = set(self.recorders)
+            unrecorded = {*UNRECORDED_TOPICS, *(topics.recorder_progress(name) for name in recorders)}
             missing = []
             if not recorders:
                 return missing
             for topic, _ in self.get_topic_names_and_types():
-                if topic in UNRECORDED_TOPICS or self.count_publishers(topic) == 0:
+                if topic in unrecorded or self.count_publishers(topic) == 0:
                     continue
                 subscribers = {info.node_name for info in self.get_subscriptions_info_by_topic(topic)}
                 missing += [f"{name}: {topic}" for name in sorted(recorders - subscribers)]
@@ -537,37 +583,57 @@ def _make_node_class():
             clock.clock.sec, clock.clock.nanosec = divmod(stamp_ns, 1_000_000_000)
             self.pub_clock.publish(clock)
 
-        def _caught_up(self, stamp_ns: int, lockstep_ns: int, skeleton_lag_ns: int) -> bool:
-            """The cell followed the robot to ``stamp_ns``: the supervisor's status of the cycle that began
-            at or before ``stamp_ns - lockstep_ns`` came and, with lockstep_skeletons (once skeletons came and
-            until they fall silent), a frame not older than ``skeleton_lag_ns``."""
-            if self.latest_status_ns < stamp_ns - lockstep_ns and not self.status_silent:
-                return False
-            if not self.lockstep_skeletons or self.latest_skeleton_ns < 0 or self.skeletons_silent:
-                return True
-            return self.latest_skeleton_ns >= stamp_ns - skeleton_lag_ns
+        def _behind(self, stamp_ns: int, lags_ns: dict) -> list[str]:
+            """What has not followed the robot to ``stamp_ns`` yet (empty: the robot may step there):
+            ``supervisor`` (the status of the cycle that began at or before ``stamp_ns - lags_ns["status"]``
+            has not come), ``skeletons`` (with lockstep_skeletons, no frame stamped at or after ``stamp_ns -
+            lags_ns["skeletons"]``) and each recorder of lockstep_recorders that has not recorded up to
+            ``stamp_ns - lags_ns["recorder"]``. Skeletons and recorders count once they first reported;
+            whatever was left out as silent (``_wait_lockstep``) counts again when it publishes again."""
+            behind = []
+            if self.latest_status_ns < stamp_ns - lags_ns["status"] and not self.status_silent:
+                behind.append("supervisor")
+            if (
+                self.lockstep_skeletons
+                and not self.skeletons_silent
+                and 0 <= self.latest_skeleton_ns < stamp_ns - lags_ns["skeletons"]
+            ):
+                behind.append("skeletons")
+            for name, recorded_ns in self.recorded_ns.items():
+                if name not in self.recorders_silent and 0 <= recorded_ns < stamp_ns - lags_ns["recorder"]:
+                    behind.append(name)
+            return behind
 
-        def _wait_lockstep(
-            self, stamp_ns: int, lockstep_ns: int, skeleton_lag_ns: int, timeout_s: float
-        ) -> None:
-            """Sim time: wait until the cell caught up with ``stamp_ns`` (``_caught_up``), at most
-            ``timeout_s``; a tracker or supervisor that does not answer in that time is left out until it
-            publishes again (a stopped node must not stall the cell: the supervisor reports a silent tracker
-            and stops the robot, the executor's watchdog stops it without the supervisor)."""
+        def _wait_lockstep(self, stamp_ns: int, lags_ns: dict, timeout_s: float) -> None:
+            """Sim time: wait until the cell caught up with ``stamp_ns`` (``_behind``), at most ``timeout_s``;
+            whatever does not answer in that time is left out until it publishes again (a stopped node must
+            not stall the cell: the supervisor reports a silent tracker and stops the robot, the executor's
+            watchdog stops it without the supervisor; a silent recorder loses what it misses)."""
             deadline = time.monotonic() + timeout_s
-            while not self._caught_up(stamp_ns, lockstep_ns, skeleton_lag_ns) and not self.finished.is_set():
+            while (behind := self._behind(stamp_ns, lags_ns)) and not self.finished.is_set():
                 self.status_seen.clear()
-                if self._caught_up(stamp_ns, lockstep_ns, skeleton_lag_ns):
+                if not self._behind(stamp_ns, lags_ns):
                     break
                 remaining = deadline - time.monotonic()
                 if remaining <= 0.0:
-                    if self.latest_status_ns >= stamp_ns - lockstep_ns:
-                        self.skeletons_silent = True
-                    else:  # the executor's watchdog deals with a silent supervisor: do not crawl meanwhile
-                        self.status_silent = True
-                        self.get_logger().warning("lockstep: no status: running on without the supervisor")
+                    self._leave_out(behind, timeout_s)
                     return
                 self.status_seen.wait(min(remaining, 0.05))
+
+        def _leave_out(self, behind: list[str], timeout_s: float) -> None:
+            """Lockstep: stop waiting for what did not answer within timeout_s (see ``_wait_lockstep``)."""
+            for name in behind:
+                if name == "supervisor":  # the executor's watchdog deals with it: do not crawl meanwhile
+                    self.status_silent = True
+                    self.get_logger().warning("lockstep: no status: running on without the supervisor")
+                elif name == "skeletons":
+                    self.skeletons_silent = True
+                else:
+                    self.recorders_silent.add(name)
+                    self.get_logger().warning(
+                        f"lockstep: recorder {name} reported no progress for {timeout_s:.1f} s: running on"
+                        " without it (it may miss messages)"
+                    )
 
         def _stamp(self, header, stamp_ns: int) -> None:
             header.stamp.sec, header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)

@@ -1,6 +1,7 @@
 # Settings of the cell's other nodes (the supervisor's parameters are in optimal.yaml, linear_search.yaml,
 # static.yaml). The launcher (ssm-cell) and launch/cell.launch.py pass this file to the tracker, the
 # simulated robot and the recorder; the options of a run (test, participant, rate, ...) come on top as -p.
+# (No "/**" section: a wildcard section in a params file makes the -p options of a run lose to this file.)
 tracker:
   ros__parameters:
     source: synthetic            # synthetic participant (human_tracker/data/paths.yaml, participants.py)
@@ -18,6 +19,10 @@ sim:
     stop_time_wc_s: 0.40         # t_s,wc of the executor's own stops: paper Table V
     wait_for_clear: true         # the robot moves only once the supervisor has cleared it
     clock_period_s: 0.005        # sim time: /clock every 5 ms (each /clock costs every sim-time node a callback)
+    # sim-time lockstep (panda_sim_bridge README). The launcher gives these two to the supervisor as well: it
+    # waits, before its cycle at t, for the frame stamped at or after t - lag that the robot waited for
+    lockstep_skeleton_lag_s: 0.04  # the newest skeleton frame may lag the robot by this (camera + /clock period)
+    lockstep_timeout_s: 1.0      # longest wall-clock wait for a node in the lockstep (then it is left out)
 recorder:
   ros__parameters:
     topics: [""]                 # empty: every topic the recorder discovers (minus /rosout, /parameter_events)

@@ -17,6 +17,7 @@ APPROACHES = ("optimal", "linear_search", "static")
 SOLVERS = ("exact", "ipopt")
 HUMANS = ("synthetic", "none", "recorded", "replay")
 CELL_FILE = "cell.yaml"
+SHARED_LOCKSTEP_SETTINGS = ("lockstep_skeleton_lag_s", "lockstep_timeout_s")  # of sim in cell.yaml
 STOP_ORDER = ("tracker", "replay", "supervisor", "sim", "recorder")  # recorder last: it sees everything
 
 
@@ -108,6 +109,15 @@ def supervisor_period_s(options: CellOptions) -> float:
     return load_params(config_path(approach_file(options))).timing.period_s
 
 
+def cell_settings(node: str) -> dict:
+    """The parameters of ``node`` in cell.yaml."""
+    import yaml
+
+    from ssm_bringup.config import config_path
+
+    return yaml.safe_load(config_path(CELL_FILE).read_text(encoding="utf-8"))[node]["ros__parameters"]
+
+
 def cell_nodes(options: CellOptions) -> list[NodeSpec]:
     """The cell's nodes in start order (recorder first, so the bag has everything from the start)."""
     task, path = TESTS[options.test]
@@ -123,8 +133,11 @@ def cell_nodes(options: CellOptions) -> list[NodeSpec]:
     sim = {"task": task, "mode": options.mode, "rate": float(options.rate)}
     if options.sim_time:  # no step past a cycle's start before its status, nor far ahead of the skeletons
         sim.update(lockstep_period_s=supervisor_period_s(options), lockstep_skeletons=True,
-                   lockstep_start_recorders=["recorder"])  # fmt: skip
+                   lockstep_recorders=["recorder"])  # fmt: skip
     supervisor = {"solver": options.solver, **sim_time}
+    if options.sim_time:  # the supervisor waits for the skeleton frame the robot waited for (same settings)
+        sim_settings = cell_settings("sim")
+        supervisor.update({name: sim_settings[name] for name in SHARED_LOCKSTEP_SETTINGS})
     tracker = {"participant": options.participant, "path": path, "seed": options.seed, **sim_time}
     if options.human == "none":
         tracker["source"] = "none"
@@ -138,7 +151,9 @@ def cell_nodes(options: CellOptions) -> list[NodeSpec]:
     nodes = [
         NodeSpec("recorder", "fluency_logger", "recorder", (CELL_FILE,), recorder),
         NodeSpec("sim", "panda_sim_bridge", "sim", (CELL_FILE,), sim),
-        NodeSpec("supervisor", "ssm_supervisor", "supervisor", (approach_file(options),), supervisor),
+        NodeSpec(
+            "supervisor", "ssm_supervisor", "supervisor", (approach_file(options), CELL_FILE), supervisor
+        ),
         human,
     ]
     return [

@@ -13,7 +13,9 @@ launch file ``launch/cell.launch.py`` does on a ROS 2 install, from the same nod
 6. computes the fluency metrics of the bag and prints them with the bag's path (``demo`` also plots).
 
 A node that dies makes the launcher stop the others, print which one and the end of its log, and exit
-with status 1; the bag is kept.
+with status 1; the bag is kept. A replayed human (``--human replay``) whose bag ends before the task does
+ends the cell ``HUMAN_END_GRACE_S`` later with status 4 (without skeletons the supervisor holds the robot
+stopped, so the task would never end); the bag and the metrics of the part run are kept.
 
     ssm-cell run --approach optimal --test A --participant 7 --rate 1
     ssm-cell demo                      # make demo: Test A, Approach 1, real time, metrics + PNG
@@ -37,7 +39,8 @@ from ssm_bringup.cell import APPROACHES, HUMANS, STOP_ORDER, TESTS, CellOptionEr
 from ssm_bringup.config import config_dir
 from ssm_bringup.processes import ChildProcess, ProcessSet
 
-EXIT_OK, EXIT_NODE_DIED, EXIT_TIMEOUT, EXIT_USAGE = 0, 1, 3, 2
+EXIT_OK, EXIT_NODE_DIED, EXIT_TIMEOUT, EXIT_USAGE, EXIT_HUMAN_ENDED = 0, 1, 3, 2, 4
+HUMAN_END_GRACE_S = 5.0  # wall time the task may still take once the replayed skeletons ended
 _STOP_REQUEST = threading.Event()  # set by Ctrl-C / SIGTERM / SIGHUP once main() installed the handlers
 STARTUP_TIMEOUT_S = 60.0
 WATCHED_TOPICS = ("/panda/task_status", "/ssm/status", "/human/skeletons")
@@ -233,6 +236,7 @@ def _watch(watcher: Watcher, procs: ProcessSet, time_limit_s: float, say, report
             return report
     say(f"ssm-cell: all nodes up, topics flowing ({time.monotonic() - start:.1f} s)")
     last_print = 0.0
+    human_ended_s = None  # wall time at which a replay (FINITE_NODES) had played its bag
     tty = sys.stdout.isatty()
     while True:
         watcher.spin_for(0.1)
@@ -249,6 +253,12 @@ def _watch(watcher: Watcher, procs: ProcessSet, time_limit_s: float, say, report
         if task is not None and task.done:
             report.done = True
             report.message = f"task done in {task.elapsed_s:.2f} s with {task.stops} stop(s)"
+            break
+        if human_ended_s is None and procs.finished(FINITE_NODES):
+            human_ended_s = wall
+        if human_ended_s is not None and wall - human_ended_s > HUMAN_END_GRACE_S:
+            report.exit_code = EXIT_HUMAN_ENDED
+            report.message = "the replayed skeletons ended before the task: " + progress_line(watcher, wall)
             break
         if wall > time_limit_s:
             report.exit_code, report.message = EXIT_TIMEOUT, f"time limit of {time_limit_s:.0f} s reached"

@@ -68,6 +68,10 @@ class ProcessSet:
                 return child
         return None
 
+    def finished(self, names: tuple[str, ...]) -> list[ChildProcess]:
+        """The children named in ``names`` that have exited with 0."""
+        return [c for c in self.children if c.name in names and not c.alive() and c.popen.returncode == 0]
+
     def stop(self, child: ChildProcess, timeout_s: float = 10.0) -> int | None:
         """SIGINT the child's group, wait ``timeout_s``, then SIGTERM, then SIGKILL; return its exit code."""
         for sig, wait_s in ((signal.SIGINT, timeout_s), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):

@@ -26,6 +26,7 @@ import numpy as np
 import rclpy
 from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import Point
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import CallbackGroup
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -49,6 +50,15 @@ STOP_SAMPLE_PERIOD_S = 0.005  # stop trajectory points every 5 ms (exact reconst
 WARN_THROTTLE_S = 2.0
 MAX_PENDING = 8  # converted samples kept per input between two cycles
 SAME_INSTANT_S = 1e-6  # stamps this close to t0 are of t0 (float seconds: 1200000000 ns * 1e-9 > 1.2)
+LOCKSTEP_POLL_S = 0.0002  # sim time: poll period of the wait for an awaited skeleton frame (wall)
+LOCKSTEP_PARAMETERS = (  # sim time only (use_sim_time); the cell passes the robot's (cell.yaml)
+    (
+        "lockstep_skeleton_lag_s",
+        0.0,
+        "sim time: wait for a skeleton stamped at or after t0 - this [s]; 0 = off",
+    ),
+    ("lockstep_timeout_s", 1.0, "sim time: longest wall-clock wait for that skeleton [s]"),
+)
 _ROS_TYPES = {
     "double": Parameter.Type.DOUBLE,
     "integer": Parameter.Type.INTEGER,
@@ -170,6 +180,25 @@ def usable_sample(samples: list, t0_s: float, period_s: float) -> tuple[object |
     return use, held
 
 
+def lockstep_parameters(node: Node) -> tuple[float, float]:
+    """(lockstep_skeleton_lag_s, lockstep_timeout_s): the sim-time lockstep parameters, declared on the node
+    (the cell passes the simulated robot's values; ``_await_lockstep_skeleton``). Not supervisor parameters:
+    a real-time supervisor never waits for an input."""
+    values = []
+    for name, default, text in LOCKSTEP_PARAMETERS:
+        value = node.declare_parameter(
+            name, default, ParameterDescriptor(description=text, dynamic_typing=True)
+        ).value
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not (math.isfinite(value) and value >= 0)
+        ):
+            raise ParameterError(f"{name} must be a number >= 0 [s] (got {value!r})")
+        values.append(float(value))
+    return values[0], values[1]
+
+
 class PolledCallbackGroup(CallbackGroup):
     """Subscriptions the executor never waits on nor runs: the cycle takes their samples itself.
 
@@ -221,14 +250,15 @@ class SupervisorNode(Node):
             callback_group=PolledCallbackGroup(),
             raw=True,
         )
-        self._spun_subs = [
-            (self.create_subscription(msg_type, topic, lambda m, t=topic, f=convert: self._spun_sample(t, f, m),
-                                      latest), convert)
+        self._spun_subs = {  # topic (as named in ``topics``, whatever the remapping) -> (subscription, convert)
+            topic: (self.create_subscription(msg_type, topic,
+                                             lambda m, t=topic, f=convert: self._spun_sample(t, f, m), latest),
+                    convert)
             for msg_type, topic, convert in (
                 (JointTrajectory, topics.REFERENCE, self._reference_sample),
                 (Skeletons, topics.SKELETONS, self._skeleton_sample),
             )
-        ]  # fmt: skip
+        }  # fmt: skip
         self.status_pub = self.create_publisher(SafetyStatus, topics.SAFETY_STATUS, reliable)
         self.stop_pub = self.create_publisher(JointTrajectory, topics.STOP_TRAJECTORY, reliable)
         self.marker_pub = self.create_publisher(MarkerArray, topics.SSM_MARKERS, 10)
@@ -240,6 +270,8 @@ class SupervisorNode(Node):
         self._budget_clock = (
             (lambda: self.get_clock().now().nanoseconds * 1e-9) if sim_time else time.perf_counter
         )
+        self._lockstep = lockstep_parameters(self) if sim_time else None
+        self._skeletons_silent = False  # lockstep: the awaited frame did not come within its timeout
 
     # ----- parameters ---------------------------------------------------------------------------------
     def _declare_and_read_parameters(self):
@@ -292,6 +324,8 @@ class SupervisorNode(Node):
     def _spun_sample(self, topic: str, convert, msg) -> None:
         """Executor callback of the reference and the skeletons: convert now, keep for the cycle."""
         try:
+            if topic == topics.SKELETONS:
+                self._skeletons_silent = False
             pending = self._pending[topic]
             pending.append((stamp_to_s(msg.header.stamp), convert(msg)))
             del pending[:-MAX_PENDING]  # a cycle that does not come (clock stopped) must not pile them up
@@ -334,10 +368,10 @@ class SupervisorNode(Node):
                 while (taken := self._js_sub.handle.take_message(JointState, True)) is not None:
                     js.append((header_stamp_s(taken[0]), taken[0]))
             # what arrived for the spun inputs but the executor has not run yet (it runs a ready timer first)
-            for sub, convert in self._spun_subs:
-                with sub.handle:
-                    while (taken := sub.handle.take_message(sub.msg_type, False)) is not None:
-                        self._spun_sample(sub.topic_name, convert, taken[0])
+            for topic in self._spun_subs:
+                self._take_queued(topic)
+            if self._lockstep is not None:
+                self._await_lockstep_skeleton(t0_s)
         except Exception as exc:
             if self.context.ok():
                 self._warn("take inputs", f"inputs not taken: {exc}")
@@ -354,6 +388,48 @@ class SupervisorNode(Node):
             except Exception as exc:
                 if self.context.ok():
                     self._warn(f"use {topic}", f"sample of {topic} dropped: {exc}")
+
+    def _take_queued(self, topic: str) -> None:
+        """Take and convert what the subscription of a spun input has queued (``_spun_sample``)."""
+        sub, convert = self._spun_subs[topic]
+        with sub.handle:
+            while (taken := sub.handle.take_message(sub.msg_type, False)) is not None:
+                self._spun_sample(topic, convert, taken[0])
+
+    def _newest_skeleton_stamp_s(self) -> float:
+        stamps = [t for t, _ in self._pending[topics.SKELETONS]]
+        if self._sk_stamp is not None:
+            stamps.append(self._sk_stamp)
+        return max(stamps, default=-math.inf)
+
+    def _await_lockstep_skeleton(self, t0_s: float) -> None:
+        """Sim time, lockstep: wait (wall clock, at most lockstep_timeout_s) for a skeleton frame stamped at
+        or after t0 - lockstep_skeleton_lag_s. The simulated robot did not step to t0 before it had such a
+        frame (panda_sim_bridge ``lockstep_skeletons``, same lag), so the frame is on its way: the tracker
+        sent it to the robot and to this node at once, but over separate connections, and the robot's /clock
+        can overtake it. Without this wait a loaded machine decides some cycles on the frame before, and two
+        runs of a cell differ. Only once skeletons came; a frame that does not come marks the skeletons
+        silent (no more waits until the next frame: the skeleton then ages into a fault)."""
+        lag_s, timeout_s = self._lockstep
+        if (
+            lag_s <= 0.0
+            or self._skeletons_silent
+            or self._sk_stamp is None
+            and not self._pending[topics.SKELETONS]
+        ):
+            return
+        wanted_s = t0_s - lag_s - SAME_INSTANT_S
+        deadline = time.monotonic() + timeout_s
+        while self._newest_skeleton_stamp_s() < wanted_s:
+            if time.monotonic() > deadline:
+                self._skeletons_silent = True
+                self._warn(
+                    "lockstep",
+                    f"lockstep: no skeleton frame of t >= {wanted_s:.3f} s within {timeout_s:.1f} s",
+                )
+                return
+            time.sleep(LOCKSTEP_POLL_S)
+            self._take_queued(topics.SKELETONS)
 
     def _on_cycle(self) -> None:
         wall_start = time.perf_counter()
@@ -527,6 +603,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
+    except RuntimeError:
+        if rclpy.ok():
+            raise
+        # SIGINT shut the context down while the executor was taking a message: a normal end
     finally:
         if node is not None:
             node.destroy_node()

@@ -16,6 +16,13 @@ REFERENCE = "/panda/reference"  # trajectory_msgs/JointTrajectory: the executor'
 TASK_STATUS = "/panda/task_status"  # ssm_interfaces/TaskStatus, 50 Hz
 CLOCK = "/clock"  # rosgraph_msgs/Clock, published by the simulated robot in sim-time runs
 
+
+def recorder_progress(recorder_name: str) -> str:
+    """std_msgs/Header on fluency_logger's recorder ``~/progress``: stamp = newest instant it recorded (the
+    sim-time lockstep waits for it; not recorded)."""
+    return f"/{recorder_name}/progress"
+
+
 BASE_FRAME = "panda_link0"
 CAMERA_FRAME = "camera_color_optical_frame"
 
