@@ -151,9 +151,7 @@ def cell_nodes(options: CellOptions) -> list[NodeSpec]:
     nodes = [
         NodeSpec("recorder", "fluency_logger", "recorder", (CELL_FILE,), recorder),
         NodeSpec("sim", "panda_sim_bridge", "sim", (CELL_FILE,), sim),
-        NodeSpec(
-            "supervisor", "ssm_supervisor", "supervisor", (approach_file(options), CELL_FILE), supervisor
-        ),
+        NodeSpec("supervisor", "ssm_supervisor", "supervisor", (approach_file(options),), supervisor),
         human,
     ]
     return [
