@@ -59,11 +59,12 @@ def cell(tmp_path: Path, name: str, time_limit_s: float = 240.0, **options):
 def lost_messages(bag_dir: Path) -> dict[str, int]:
     """Messages missing from the periodic topics of a bag (nothing recorded may be lost, however loaded
     the machine: the sim-time lockstep waits for the recorder)."""
-    from panda_sim_bridge.node import raw_stamp_ns
+    from fluency_logger.cdr import stamp_ns
 
     lost = {}
     for topic, period_s in PERIODIC_TOPICS_S.items():
-        stamps_s = np.array([raw_stamp_ns(m.data) for m in iter_raw_messages(bag_dir, [topic])]) * 1e-9
+        stamps_ns = [t for m in iter_raw_messages(bag_dir, [topic]) if (t := stamp_ns(m.data)) is not None]
+        stamps_s = np.array(stamps_ns, dtype=float) * 1e-9
         steps = np.diff(np.round(stamps_s / period_s).astype(np.int64))
         lost[topic] = int((steps[steps > 1] - 1).sum())
     return {topic: n for topic, n in lost.items() if n}
