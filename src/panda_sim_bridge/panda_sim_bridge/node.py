@@ -608,7 +608,9 @@ def _make_node_class():
             """Sim time: wait until the cell caught up with ``stamp_ns`` (``_behind``), at most ``timeout_s``;
             whatever does not answer in that time is left out until it publishes again (a stopped node must
             not stall the cell: the supervisor reports a silent tracker and stops the robot, the executor's
-            watchdog stops it without the supervisor; a silent recorder loses what it misses)."""
+            watchdog stops it without the supervisor; a silent recorder loses what it misses). Silent
+            skeletons are left out first, alone, with a new timeout for the rest: the supervisor waits for
+            the same frame (its own lockstep_timeout_s) and answers once it gives up on it."""
             deadline = time.monotonic() + timeout_s
             while (behind := self._behind(stamp_ns, lags_ns)) and not self.finished.is_set():
                 self.status_seen.clear()
@@ -616,6 +618,10 @@ def _make_node_class():
                     break
                 remaining = deadline - time.monotonic()
                 if remaining <= 0.0:
+                    if "skeletons" in behind and len(behind) > 1:
+                        self._leave_out(["skeletons"], timeout_s)
+                        deadline = time.monotonic() + timeout_s
+                        continue
                     self._leave_out(behind, timeout_s)
                     return
                 self.status_seen.wait(min(remaining, 0.05))

@@ -19,8 +19,9 @@ sim:
     stop_time_wc_s: 0.40         # t_s,wc of the executor's own stops: paper Table V
     wait_for_clear: true         # the robot moves only once the supervisor has cleared it
     clock_period_s: 0.005        # sim time: /clock every 5 ms (each /clock costs every sim-time node a callback)
-    # sim-time lockstep (panda_sim_bridge README). The launcher gives these two to the supervisor as well: it
-    # waits, before its cycle at t, for the frame stamped at or after t - lag that the robot waited for
+    # sim-time lockstep (panda_sim_bridge README). The launcher gives the supervisor the lag and half the
+    # timeout: it waits, before its cycle at t, for the frame stamped at or after t - lag that the robot
+    # waited for, and gives up on it before the robot gives up on the supervisor's status
     lockstep_skeleton_lag_s: 0.04  # the newest skeleton frame may lag the robot by this (camera + /clock period)
     lockstep_timeout_s: 1.0      # longest wall-clock wait for a node in the lockstep (then it is left out)
 recorder:

@@ -17,7 +17,7 @@ APPROACHES = ("optimal", "linear_search", "static")
 SOLVERS = ("exact", "ipopt")
 HUMANS = ("synthetic", "none", "recorded", "replay")
 CELL_FILE = "cell.yaml"
-SHARED_LOCKSTEP_SETTINGS = ("lockstep_skeleton_lag_s", "lockstep_timeout_s")  # of sim in cell.yaml
+SUPERVISOR_LOCKSTEP_TIMEOUT_SHARE = 0.5  # the supervisor's skeleton wait, in lockstep_timeout_s of the sim
 STOP_ORDER = ("tracker", "replay", "supervisor", "sim", "recorder")  # recorder last: it sees everything
 
 
@@ -135,9 +135,14 @@ def cell_nodes(options: CellOptions) -> list[NodeSpec]:
         sim.update(lockstep_period_s=supervisor_period_s(options), lockstep_skeletons=True,
                    lockstep_recorders=["recorder"])  # fmt: skip
     supervisor = {"solver": options.solver, **sim_time}
-    if options.sim_time:  # the supervisor waits for the skeleton frame the robot waited for (same settings)
+    if options.sim_time:  # the supervisor waits for the skeleton frame the robot waited for (same lag)
         sim_settings = cell_settings("sim")
-        supervisor.update({name: sim_settings[name] for name in SHARED_LOCKSTEP_SETTINGS})
+        supervisor.update(
+            lockstep_skeleton_lag_s=sim_settings["lockstep_skeleton_lag_s"],
+            # it gives up on a frame sooner than the robot gives up on its status: with a silent tracker
+            # the robot (which already left the skeletons out) must not leave the supervisor out too
+            lockstep_timeout_s=sim_settings["lockstep_timeout_s"] * SUPERVISOR_LOCKSTEP_TIMEOUT_SHARE,
+        )
     tracker = {"participant": options.participant, "path": path, "seed": options.seed, **sim_time}
     if options.human == "none":
         tracker["source"] = "none"
