@@ -16,7 +16,6 @@ import gc
 import json
 import math
 import os
-import struct
 import sys
 import threading
 import time
@@ -232,13 +231,6 @@ class LoopStats:
         }
 
 
-def raw_stamp_ns(data: bytes) -> int:
-    """header.stamp [ns] of a serialized (CDR) message that begins with a std_msgs/Header: bytes 4..12 after
-    the encapsulation header."""
-    sec, nanosec = struct.unpack_from("<iI", data, 4)
-    return sec * 1_000_000_000 + nanosec
-
-
 def _make_node_class():
     """The rclpy Node subclass (built lazily so that ``sim --help`` needs no ROS import)."""
     from rcl_interfaces.msg import ParameterDescriptor
@@ -257,6 +249,7 @@ def _make_node_class():
     from panda_sim_bridge.tasks import load_task
     from ssm_supervisor import topics
     from ssm_supervisor.robot_model import JOINT_NAMES, PandaModel
+    from ssm_supervisor.serialized import header_stamp_ns
 
     class SimNode(Node):
         def __init__(self):
@@ -376,7 +369,7 @@ def _make_node_class():
         def _on_skeletons(self, data: bytes) -> None:
             """Raw Skeletons: only the header stamp matters, for the lockstep."""
             try:
-                stamp_ns = raw_stamp_ns(data)
+                stamp_ns = header_stamp_ns(data)
                 if stamp_ns > 0:
                     self.latest_skeleton_ns = max(self.latest_skeleton_ns, stamp_ns)
                     self.skeletons_silent = False
@@ -387,7 +380,7 @@ def _make_node_class():
         def _on_progress(self, name: str, data: bytes) -> None:
             """Raw std_msgs/Header of a recorder's progress: the newest instant it recorded."""
             try:
-                stamp_ns = raw_stamp_ns(data)
+                stamp_ns = header_stamp_ns(data)
                 if stamp_ns > 0:
                     self.recorded_ns[name] = max(self.recorded_ns[name], stamp_ns)
                     self.recorders_silent.discard(name)

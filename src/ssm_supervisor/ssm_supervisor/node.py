@@ -18,7 +18,6 @@ SafetyStatus.reason).
 from __future__ import annotations
 
 import math
-import struct
 import sys
 import time
 
@@ -45,6 +44,7 @@ from ssm_supervisor.cycle import CycleInputs, CycleResult, StepOutput, Superviso
 from ssm_supervisor.params import NODE_NAME, ParameterError, from_ros_parameters, parameter_specs
 from ssm_supervisor.reference import ReferenceWindow, ReferenceWindowError
 from ssm_supervisor.robot_model import JOINT_NAMES
+from ssm_supervisor.serialized import header_stamp_ns
 
 STOP_SAMPLE_PERIOD_S = 0.005  # stop trajectory points every 5 ms (exact reconstruction: quintic)
 WARN_THROTTLE_S = 2.0
@@ -153,12 +153,9 @@ def stop_trajectory_message(result: CycleResult, stamp_s: float) -> JointTraject
 
 
 def header_stamp_s(data: bytes) -> float:
-    """header.stamp [s] of a serialized message whose first field is a std_msgs/Header (CDR: a 4-byte
-    encapsulation header, then int32 sec, uint32 nanosec); 0.0 when the bytes are too short."""
-    if len(data) < 12:
-        return 0.0
-    sec, nanosec = struct.unpack_from("<iI" if data[1] & 1 else ">iI", data, 4)
-    return sec + nanosec * 1e-9
+    """header.stamp [s] of a serialized message whose first field is a std_msgs/Header; 0.0 when the bytes
+    are too short (``serialized.header_stamp_ns``)."""
+    return header_stamp_ns(data) * 1e-9
 
 
 def usable_sample(samples: list, t0_s: float, period_s: float) -> tuple[object | None, object | None]:
