@@ -7,18 +7,22 @@ PY := $(VENV)/bin/python
 ENV := source tools/env.sh &&
 PIP := $(PY) -m pip install --disable-pip-version-check -q
 REQ := requirements/ros.txt requirements/science.txt requirements/dev.txt requirements/constraints.txt
+# Optional extras that setup installs, each requirements/<name>.txt (ray: the batch runner's Ray backend,
+# README "Scaling out"); `make setup EXTRAS=` skips them.
+EXTRAS ?= ray
 PKGS := ssm_supervisor human_tracker panda_sim_bridge fluency_logger ssm_bringup
 MSGS := $(wildcard src/ssm_interfaces/msg/*.msg) src/ssm_interfaces/CMakeLists.txt src/ssm_interfaces/package.xml
 PYPKG_META := $(foreach p,$(PKGS),src/$(p)/setup.py src/$(p)/setup.cfg)
 
-.PHONY: setup demo test test-cell bench study lint clean help
+.PHONY: setup demo test test-cell bench study safety lint clean help
 
 help:
-	@echo "make demo   run one simulated cell (Test A, Approach 1, real time), print metrics, bag and plot"
+	@echo "make demo   run one simulated cell (Test A, Approach 1 or APPROACH=speed_scaling, real time), print metrics, bag and plot"
 	@echo "make test   ruff + the pytest suite (unit, ROS over DDS, across processes)"
 	@echo "make test-cell  only the whole-cell integration tests of make test (sim time, about 5 minutes)"
 	@echo "make bench  benchmarks -> build/bench/*.json"
 	@echo "make study  the 27-participant study -> build/study/"
+	@echo "make safety the adversarial safety suite (2000 episodes per approach) -> build/bench/safety.json"
 	@echo "make lint   ruff check and format check"
 	@echo "make setup  venv, pinned packages, interface build, editable packages (idempotent)"
 
@@ -38,14 +42,20 @@ $(VENV)/.stamp-interfaces: $(VENV)/.stamp-pins $(MSGS)
 	$(ENV) tools/build_interfaces.sh
 	touch $@
 
-$(VENV)/.stamp-packages: $(VENV)/.stamp-interfaces $(PYPKG_META)
+$(VENV)/.stamp-extras: $(VENV)/.stamp-pins $(foreach e,$(EXTRAS),requirements/$(e).txt)
+	@echo "setup: optional extras: $(or $(EXTRAS),none)"
+	$(foreach e,$(EXTRAS),$(PIP) -r requirements/$(e).txt -c requirements/constraints.txt &&) true
+	touch $@
+
+$(VENV)/.stamp-packages: $(VENV)/.stamp-interfaces $(VENV)/.stamp-extras $(PYPKG_META)
 	for p in $(PKGS); do $(PIP) --no-deps --no-build-isolation -e src/$$p; done
 	$(PY) tools/link_packages.py
 	touch $@
 	@echo "setup: done ($(VENV) ready; source tools/env.sh to use the nodes by hand)"
 
+APPROACH ?= optimal
 demo: setup
-	$(ENV) ssm-cell demo
+	$(ENV) ssm-cell demo --approach $(APPROACH)
 
 test: setup
 	$(ENV) ruff check . && ruff format --check .
@@ -59,6 +69,13 @@ bench: setup
 
 study: setup
 	$(ENV) ssm-study --participants 27 --out build/study
+	$(ENV) ssm-study --participants 27 --no-camera --out build/study_true_keypoints
+	$(ENV) ssm-study --participants 27 --no-camera --check paper --out build/study_paper_check
+	$(ENV) ssm-study-compare camera=build/study true_keypoints=build/study_true_keypoints \
+	  paper_check=build/study_paper_check --out build/study/comparison.md
+
+safety: setup
+	$(ENV) ssm-safety --episodes 2000 --out build/bench/safety.json
 
 lint: setup
 	$(ENV) ruff check . && ruff format --check .

@@ -4,12 +4,14 @@
     python bench/run_all.py sim cell   # some
 
 Benchmarks print their figures; this script prints a summary of the JSON files at the end. The machine
-should be otherwise idle: the figures are wall-clock measurements on 2 cores.
+should be otherwise idle: the figures are wall-clock measurements on 2 cores. Every JSON file a benchmark
+wrote gets ``load_average`` (os.getloadavg() before and after that benchmark) unless it has its own.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import time
@@ -17,7 +19,19 @@ from pathlib import Path
 
 BENCH = Path(__file__).resolve().parent
 OUT = BENCH.parent / "build" / "bench"
-ORDER = ("supervisor", "sim", "tracker", "logger", "cell", "study")
+ORDER = ("supervisor", "sim", "tracker", "logger", "cell", "study", "scale")
+
+
+def record_load(since_monotonic: float, load_before: tuple[float, float, float]) -> None:
+    """Add ``load_average`` (before, now) to every build/bench JSON file written since then, if it lacks it."""
+    since_epoch = time.time() - (time.monotonic() - since_monotonic)
+    for path in OUT.glob("*.json"):
+        if path.stat().st_mtime < since_epoch:
+            continue
+        data = json.loads(path.read_text())
+        if isinstance(data, dict) and "load_average" not in data:
+            data["load_average"] = {"before": list(load_before), "after": list(os.getloadavg())}
+            path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
 
 
 def main(argv: list[str]) -> int:
@@ -29,8 +43,9 @@ def main(argv: list[str]) -> int:
     failed = []
     for name in names:
         print(f"\n=== bench/{name}.py ===", flush=True)
-        start = time.monotonic()
+        start, load_before = time.monotonic(), os.getloadavg()
         code = subprocess.call([sys.executable, str(BENCH / f"{name}.py")])
+        record_load(start, load_before)
         print(f"=== bench/{name}.py: exit {code} in {time.monotonic() - start:.0f} s ===", flush=True)
         if code != 0:
             failed.append(name)

@@ -44,7 +44,7 @@ CONFIG = ROOT / "src" / "ssm_bringup" / "config"
 SEGMENT_S = 2.5  # paper Tables III and IV
 PERIOD_S = 0.05  # 20 Hz supervisor (paper section 3.1)
 REFERENCE_STEP_S, REFERENCE_SPAN_S = 0.005, 0.25  # /panda/reference (COMMON brief)
-STRATEGIES = ("optimal_exact", "optimal_ipopt", "linear_search", "static")
+STRATEGIES = ("optimal_exact", "optimal_ipopt", "linear_search", "static", "speed_scaling")
 
 # A standing adult facing -x (toward the robot), keypoint offsets [m] from the point between the feet.
 BODY = {
@@ -168,12 +168,19 @@ def run_cycles(name: str, inputs, model):
     params = params_for(name)
     strategy = make_strategy(params.strategy_name, model, params.stop_time)
     prev = params.stop_time.t_s_wc_s
-    for _, inp in inputs[:20]:  # warm-up (first calls allocate)
-        supervise(inp, params, model, strategy, prev)
+    if name == "speed_scaling":
+        cycle = speed_scaling_cycle(params, model, strategy)
+    else:
+
+        def cycle(key, inp, prev):
+            return supervise(inp, params, model, strategy, prev)
+
+    for key, inp in inputs[:20]:  # warm-up (first calls allocate)
+        cycle(key, inp, prev)
     records = []
     for key, inp in inputs:
         c, t = time.thread_time(), time.perf_counter()
-        res = supervise(inp, params, model, strategy, prev)
+        res = cycle(key, inp, prev)
         wall, cpu = time.perf_counter() - t, time.thread_time() - c
         sr = res.stop_result
         records.append(
@@ -193,6 +200,34 @@ def run_cycles(name: str, inputs, model):
         )
         prev = res.stop_time_s
     return records
+
+
+def speed_scaling_cycle(params, model, strategy):
+    """Approach 4's cycle on the same states (issue 14): each state is the robot at the nominal rate on its
+    task's path (path time = the state's time), deciding from alpha = 1 with the raise hold passed, so the
+    search runs in full where a person is near (its worst case on these states)."""
+    import dataclasses
+
+    from panda_sim_bridge.tasks import load_task
+    from ssm_supervisor.speed_scaling import PathPreview, SpeedScaler
+    from ssm_supervisor.time_scaling import AlphaTransition
+
+    def periodic(key: str):
+        """The task's path at nominal times s, periodic with one task cycle as ``task`` (vectorised)."""
+        nominal = load_task(f"test_{key}")
+        period = float(nominal.knots_s[len(nominal.segments) // nominal.cycles])
+        return lambda s: nominal.evaluate(np.mod(np.asarray(s, dtype=float), period), 2)
+
+    paths = {key: periodic(key) for key in ("A", "B")}
+    scaler = SpeedScaler(params)
+
+    def cycle(key, inp, prev):
+        t0 = float(inp.t0_s)
+        preview = PathPreview(AlphaTransition.constant(t0, t0, 1.0), paths[key])
+        scaler.alpha, scaler.passing_since_s = 1.0, None
+        return scaler.supervise(dataclasses.replace(inp, path_preview=preview), model, strategy, prev)
+
+    return cycle
 
 
 def strategy_summary(records) -> dict:
@@ -340,6 +375,8 @@ def main() -> None:
             f"distance step {k:>2s} people ({v['capsules']} capsules): "
             f"p50 {v['p50_ms']:.4f} ms  p99 {v['p99_ms']:.4f} ms  (CPU p99 {v['cpu_p99_ms']:.4f} ms)"
         )
+    ratio = summary["speed_scaling"]["p99_ms"] / summary["optimal_exact"]["p99_ms"]
+    print(f"speed_scaling cycle p99 / optimal_exact cycle p99 = {ratio:.2f} (target <= 2)")
     result = {
         "states": len(inputs),
         "states_per_task": {"A": args.states // 2, "B": args.states // 2},
@@ -354,7 +391,9 @@ def main() -> None:
             "distance_16_people_p99_le_0p2ms": dist["16"]["p99_ms"] <= 0.2,
             "optimal_exact_cycle_cpu_p99_le_2ms": summary["optimal_exact"]["cpu_p99_ms"] <= 2.0,
             "distance_16_people_cpu_p99_le_0p2ms": dist["16"]["cpu_p99_ms"] <= 0.2,
+            "speed_scaling_cycle_p99_le_2x_optimal_exact": ratio <= 2.0,
         },
+        "speed_scaling_p99_over_optimal_exact_p99": ratio,
         "load_average_1min": os.getloadavg()[0],
         "wall_time_s": time.perf_counter() - t_start,
     }

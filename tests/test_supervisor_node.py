@@ -15,6 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from fluency_logger.ros_time import stamp_to_s as stamp_s
+
 ROOT = Path(__file__).resolve().parent.parent
 PARAMS = ROOT / "src/ssm_bringup/config/optimal.yaml"
 SUPERVISOR = str(Path(sys.executable).parent / "supervisor")
@@ -195,10 +197,6 @@ def cell(ros_node, processes):
     return start_cell(ros_node, processes)
 
 
-def stamp_s(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
-
-
 @pytest.mark.ros
 def test_far_person_no_stop_and_status_at_20_hz(cell) -> None:
     cell.step(2000)
@@ -265,7 +263,8 @@ def test_faults_stop_with_the_reason_and_the_node_lives(cell, fault, reason) -> 
     last = cell.statuses[-1]
     assert last.state_name == "fault" and not last.clear_to_resume
     assert reason in last.reason, last.reason
-    assert last.stop_time_s == pytest.approx(0.40)
+    # stop_time.plan_fault_stops: the strategy's feasible stop from the predicted state, never above t_s,wc
+    assert 0.01 <= last.stop_time_s <= 0.40 + 1e-12
     if fault != "nan_joints":  # with NaN joints there is no state to plan a stop from
         assert cell.stops and len(cell.stops) == 1
 

@@ -39,6 +39,9 @@ setup(
         "console_scripts": [
             "ssm-cell = ssm_bringup.launcher:main",
             "ssm-study = ssm_bringup.study:main",
+            "ssm-study-compare = ssm_bringup.study_compare:main",
+            "ssm-safety = ssm_bringup.safety_cli:main",
+            "ssm-sweep = ssm_bringup.sweep:main",
         ],
     },
 )

@@ -18,8 +18,10 @@ the types that occur once. Times ``t_s`` are header stamps [s] (receive time whe
 ``RunArrays.topics`` but not decoded; :func:`iter_raw_messages` gives their raw bytes.
 
 Errors are :class:`BagError` (missing path, empty folder or file, not MCAP, truncated, corrupt chunk or CRC,
-no messages). A truncated bag (recorder killed) is read up to its last complete chunk only with
-``allow_truncated=True``; ``recovery.recover_bag`` turns it into a complete bag. Nothing is ever written.
+no messages). A message that does not decode (a corrupted JointState or Skeletons from any publisher) is
+skipped, not an error: ``RunArrays.undecodable`` counts them per topic and the traces hold the rest. A
+truncated bag (recorder killed) is read up to its last complete chunk only with ``allow_truncated=True``;
+``recovery.recover_bag`` turns it into a complete bag. Nothing is ever written.
 """
 
 from __future__ import annotations
@@ -197,6 +199,12 @@ class _Collected:
         self.payloads: list[bytes] = []
         self.js_blocks: list = []
         self.js_log: list[np.ndarray] = []
+        self.undecodable = 0  # messages skipped because they do not decode
+
+    def log_of(self, kept: list[int]) -> np.ndarray:
+        """Log times [ns] (int64) of the payloads ``kept`` (indices into ``payloads``)."""
+        log = np.concatenate(self.log_ns).astype(np.int64) if self.log_ns else np.zeros(0, np.int64)
+        return log[np.asarray(kept, dtype=np.int64)]
 
 
 def _stamp_or_log(stamp_ns: np.ndarray, log_ns: np.ndarray) -> np.ndarray:
@@ -236,22 +244,32 @@ def _decoder(schema):
         raise BagError(f"cannot build a decoder for {schema.name} from the bag's schema ({err})") from err
 
 
-def _decode_all(schema, payloads: list[bytes]) -> list[dict]:
+def _decode_all(schema, payloads: list[bytes]) -> tuple[list[dict], list[int]]:
+    """The payloads that decode (compiled decoder, else mcap_ros2's) and their indices; the others are
+    skipped (the caller counts them: ``len(payloads) - len(kept)``)."""
     if schema is None:
         raise BagError("messages without a schema cannot be decoded")
     decode = _decoder(schema)
     fallback = None
-    out = []
+    out, kept = [], []
     for i, data in enumerate(payloads):
         try:
             out.append(decode(data))
-        except CdrError as err:
+        except Exception:  # CdrError, or what corrupted bytes raise in the compiled decoder
             try:
                 fallback = fallback or _generic_decoder(schema)
                 out.append(fallback(data))
             except Exception:
-                raise BagError(f"message {i} of type {schema.name} does not decode ({err})") from err
-    return out
+                continue  # undecodable: skipped and counted
+        kept.append(i)
+    return out, kept
+
+
+def _decode_collected(schema, collected: _Collected) -> tuple[list[dict], np.ndarray]:
+    """The decodable messages of a topic and their log times [ns]; counts the others in ``collected``."""
+    msgs, kept = _decode_all(schema, collected.payloads)
+    collected.undecodable += len(collected.payloads) - len(kept)
+    return msgs, collected.log_of(kept)
 
 
 def _stamp(msg: dict, prefix: str = "header.stamp.") -> int:
@@ -262,9 +280,11 @@ def _stamp(msg: dict, prefix: str = "header.stamp.") -> int:
 
 
 def _joint_blocks_generic(schema, payloads: list[bytes]) -> list[JointStateBlock]:
-    """JointStates decoded one by one (other encodings than the fast layout), one block each."""
+    """JointStates decoded one by one (other encodings than the fast layout, or a corrupted message among
+    them), one block each; ``rows`` index ``payloads`` (the undecodable ones have none)."""
     blocks = []
-    for row, msg in enumerate(_decode_all(schema, payloads)):
+    msgs, kept = _decode_all(schema, payloads)
+    for row, msg in zip(kept, msgs, strict=True):
         values = [
             np.asarray(msg.get(k, ()), dtype=float).reshape(1, -1) for k in ("position", "velocity", "effort")
         ]
@@ -312,35 +332,44 @@ def _joints(collected: _Collected) -> JointTrace | None:
     return JointTrace(t, position, velocity, effort, tuple(names), log * 1e-9)
 
 
+def _skeletons_message(msg: dict):
+    """A generically decoded Skeletons (flat dict) as a ``SkeletonsMessage``."""
+    from .fixed_layout_decoders import SkeletonsMessage
+
+    people = list(msg.get("skeletons", []))
+    return SkeletonsMessage(
+        _stamp(msg),
+        [int(p.get("person_id", -1)) for p in people],
+        [tuple(p.get("keypoint_names", ())) for p in people],
+        [np.array([[k["x"], k["y"], k["z"]] for k in p.get("keypoints", [])]).reshape(-1, 3) for p in people],
+        [np.asarray(p.get("confidence", ()), dtype=np.float32) for p in people],
+    )
+
+
+def _skeletons_messages(schema, collected: _Collected) -> tuple[list, np.ndarray]:
+    """Every decodable Skeletons message (the fast cursor, else the schema's decoder for that message) and
+    the log times [ns]; undecodable ones are skipped and counted in ``collected``."""
+    messages, kept = [], []
+    decode = SkeletonsDecoder()
+    for i, data in enumerate(collected.payloads):
+        try:
+            messages.append(decode(data))
+        except Exception:  # not the layout we know, or corrupted: decode generically
+            generic, ok = _decode_all(schema, [data])
+            if not ok:
+                continue
+            messages.append(_skeletons_message(generic[0]))
+        kept.append(i)
+    collected.undecodable += len(collected.payloads) - len(kept)
+    return messages, collected.log_of(kept)
+
+
 def _human(schema, collected: _Collected) -> HumanTrace | None:
     if not collected.payloads:
         return None
-    messages = []
-    decode = SkeletonsDecoder()
-    for data in collected.payloads:
-        try:
-            messages.append(decode(data))
-        except CdrError:
-            messages = None
-            break
-    if messages is None:  # not the layout we know: decode generically
-        from .fixed_layout_decoders import SkeletonsMessage
-
-        messages = []
-        for msg in _decode_all(schema, collected.payloads):
-            people = list(msg.get("skeletons", []))
-            messages.append(
-                SkeletonsMessage(
-                    _stamp(msg),
-                    [int(p.get("person_id", -1)) for p in people],
-                    [tuple(p.get("keypoint_names", ())) for p in people],
-                    [
-                        np.array([[k["x"], k["y"], k["z"]] for k in p.get("keypoints", [])]).reshape(-1, 3)
-                        for p in people
-                    ],
-                    [np.asarray(p.get("confidence", ()), dtype=np.float32) for p in people],
-                )
-            )
+    messages, log = _skeletons_messages(schema, collected)
+    if not messages:
+        return None
     names: tuple[str, ...] = ()
     for message in messages:
         for person_names in message.names:
@@ -371,7 +400,6 @@ def _human(schema, collected: _Collected) -> HumanTrace | None:
                         keypoints[i, p, index[name]] = points[j]
                         confidence[i, p, index[name]] = conf[j] if j < len(conf) else 0.0
     stamps = np.array([m.stamp_ns for m in messages], dtype=np.int64)
-    log = np.concatenate(collected.log_ns).astype(np.int64)
     t = _stamp_or_log(stamps, log)
     order = np.argsort(t, kind="stable")
     return HumanTrace(
@@ -392,9 +420,8 @@ def _ragged(messages: list[dict], name: str) -> np.ndarray:
     return out
 
 
-def _sorted_time(messages: list, collected: _Collected) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _sorted_time(messages: list, log: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     stamps = np.array([_stamp(m) for m in messages], dtype=np.int64)
-    log = np.concatenate(collected.log_ns).astype(np.int64) if collected.log_ns else np.zeros(0, np.int64)
     t = _stamp_or_log(stamps, log)
     order = np.argsort(t, kind="stable")
     return t[order], log[order] * 1e-9, order
@@ -403,8 +430,10 @@ def _sorted_time(messages: list, collected: _Collected) -> tuple[np.ndarray, np.
 def _safety(schema, collected: _Collected) -> SafetyTrace | None:
     if not collected.payloads:
         return None
-    msgs = _decode_all(schema, collected.payloads)
-    t, t_log, order = _sorted_time(msgs, collected)
+    msgs, log = _decode_collected(schema, collected)
+    if not msgs:
+        return None
+    t, t_log, order = _sorted_time(msgs, log)
     msgs = [msgs[i] for i in order]
     nan = math.nan
     first = msgs[0]
@@ -433,8 +462,10 @@ def _safety(schema, collected: _Collected) -> SafetyTrace | None:
 def _task(schema, collected: _Collected) -> TaskTrace | None:
     if not collected.payloads:
         return None
-    msgs = _decode_all(schema, collected.payloads)
-    t, t_log, order = _sorted_time(msgs, collected)
+    msgs, log = _decode_collected(schema, collected)
+    if not msgs:
+        return None
+    t, t_log, order = _sorted_time(msgs, log)
     msgs = [msgs[i] for i in order]
     return TaskTrace(
         t_s=t,
@@ -454,8 +485,10 @@ def _task(schema, collected: _Collected) -> TaskTrace | None:
 def _stops(schema, collected: _Collected) -> StopTrace | None:
     if not collected.payloads:
         return None
-    msgs = _decode_all(schema, collected.payloads)
-    log = np.concatenate(collected.log_ns).astype(np.int64) * 1e-9
+    msgs, log_ns = _decode_collected(schema, collected)
+    if not msgs:
+        return None
+    log = log_ns * 1e-9
     start = np.array([_stamp(m) * 1e-9 for m in msgs])
     duration = np.array(
         [_stamp(m["points"][-1], "time_from_start.") * 1e-9 if m.get("points") else 0.0 for m in msgs]
@@ -514,9 +547,10 @@ def read_bag(
                 starts, sizes = chunk.payload_bounds(channel_id)
                 try:
                     blocks = decode_joint_states(buffer, starts, sizes)
-                except CdrError:  # not the little-endian layout: decode these one by one
+                except Exception:  # not the little-endian layout, or a corrupted one: one by one
                     blocks = _joint_blocks_generic(scanner.schemas.get(scanner.channels[channel_id].schema_id),
                                                    chunk.payloads(channel_id))  # fmt: skip
+                    bucket.undecodable += len(starts) - sum(len(block.rows) for block in blocks)
                 for block in blocks:
                     bucket.js_blocks.append(block)
                     bucket.js_log.append(log[block.rows])
@@ -542,6 +576,11 @@ def read_bag(
         arrays.task = _task(schemas["task"], collected["task"])
     if "stops" in collected:
         arrays.stops = _stops(schemas["stops"], collected["stops"])
+    arrays.undecodable = {
+        scanner.channels[cid].topic: collected[role].undecodable
+        for role, (cid, _) in selected.items()
+        if collected[role].undecodable
+    }
     return arrays
 
 

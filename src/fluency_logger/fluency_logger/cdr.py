@@ -7,7 +7,10 @@ every primitive is aligned to its own size (at most 8) relative to the start of 
 Stamps: a message whose first field is ``std_msgs/Header`` (or a bare ``builtin_interfaces/Time``, as in
 ``rosgraph_msgs/Clock``) has ``int32 sec`` at payload offset 0 and ``uint32 nanosec`` at offset 4, so the
 publish stamp is bytes 4..12 of the serialized message and can be read without deserialising anything
-(:func:`stamp_ns`).
+(:func:`stamp_ns`). ``stamp_ns`` is the project's one reader of a raw stamp (the recorder, the replay, the
+supervisor's polled joint states, the simulated robot's lockstep): on bad input (too short, an unknown
+encapsulation, a negative ``sec``, ``nanosec >= 1e9``) and on an unset stamp (0) it returns None, never 0,
+so a caller cannot mistake a missing stamp for the epoch; each caller says what None means for it.
 
 :class:`CdrCursor` walks a payload field by field (strings, sequences of float64, ...) for the fast readers
 of fixed-layout messages in ``bag_reader``.
@@ -18,6 +21,8 @@ from __future__ import annotations
 import struct
 
 import numpy as np
+
+from .ros_time import NS_PER_S, ns_to_sec_nanosec
 
 ENCAPSULATION_SIZE = 4
 _LITTLE_ENDIAN_IDS = (0x01, 0x07)  # CDR_LE, CDR2_LE
@@ -45,16 +50,16 @@ def stamp_ns(data: bytes) -> int | None:
         sec, nanosec = _STAMP_BE.unpack_from(data, ENCAPSULATION_SIZE)
     else:
         return None
-    if sec < 0 or nanosec >= 1_000_000_000 or (sec == 0 and nanosec == 0):
+    if sec < 0 or nanosec >= NS_PER_S or (sec == 0 and nanosec == 0):
         return None
-    return sec * 1_000_000_000 + nanosec
+    return sec * NS_PER_S + nanosec
 
 
 def set_stamp(data: bytes, stamp_ns_: int) -> bytes:
     """A copy of a little-endian message with its leading Header/Time stamp replaced (no deserialisation)."""
     if len(data) < ENCAPSULATION_SIZE + 8 or data[0] != 0 or data[1] not in _LITTLE_ENDIAN_IDS:
         raise CdrError("set_stamp needs a little-endian CDR message that starts with a stamp")
-    sec, nanosec = divmod(int(stamp_ns_), 1_000_000_000)
+    sec, nanosec = ns_to_sec_nanosec(stamp_ns_)
     out = bytearray(data)
     _STAMP_LE.pack_into(out, ENCAPSULATION_SIZE, sec, nanosec)
     return bytes(out)

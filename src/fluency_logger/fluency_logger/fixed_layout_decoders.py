@@ -210,8 +210,3 @@ class SkeletonsDecoder:
         if cur.pos > cur.end:
             raise CdrError("Skeletons truncated")
         return out
-
-
-def decode_skeletons(data: bytes) -> SkeletonsMessage:
-    """Parse one serialized ``ssm_interfaces/Skeletons`` (see :class:`SkeletonsDecoder`)."""
-    return SkeletonsDecoder()(data)

@@ -115,6 +115,7 @@ class RunMetrics:
     r_stops_source: str = ""
     approach: str = ""
     notes: tuple[str, ...] = ()
+    undecodable_messages: dict[str, int] = field(default_factory=dict)  # topic -> skipped (bag_reader)
 
     def as_dict(self) -> dict:
         """JSON-friendly dict (tuples become lists, inf/NaN stay floats)."""
@@ -329,6 +330,13 @@ def contacts(
     return episodes, duration
 
 
+def true_runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(first, last) index of every run of consecutive True values of ``mask`` (contact episodes)."""
+    m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    edges = np.flatnonzero(m[1:] != m[:-1])
+    return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
 def reaction_violations(
     task: TaskTrace | None, safety: SafetyTrace | None, start_s: float, end_s: float
 ) -> tuple[int, int]:
@@ -352,7 +360,7 @@ def compute_metrics(
     params = params or load_metric_params()
     joints = arrays.joints
     if joints is None or len(joints) == 0:
-        raise MetricsError("the run has no joint states")
+        raise MetricsError("the run has no joint states" + _skipped_note(arrays.undecodable, ": "))
     start, end, completed, window_source = task_window(joints, arrays.task, params.motion_speed_rad_s)
     t_time = end - start
     idle = idle_time_s(joints, start, end, params.idle_speed_rad_s) if t_time > 0 else 0.0
@@ -377,6 +385,8 @@ def compute_metrics(
         min_gap = min_clearance_m(clearance, start, end)
         n_contacts, contact_s = contacts(clearance, joints, start, end, params.contact_speed_rad_s)
     late, budget = reaction_violations(arrays.task, arrays.safety, start, end)
+    if arrays.undecodable:
+        notes.append(_skipped_note(arrays.undecodable))
     share = (lambda x: 100.0 * x / t_time) if t_time > 0 else (lambda x: math.nan)
     approach = arrays.run_metadata.get("approach", "") or (arrays.safety.approach if arrays.safety else "")
     return RunMetrics(
@@ -401,4 +411,13 @@ def compute_metrics(
         r_stops_source=stops_source,
         approach=approach,
         notes=tuple(notes),
+        undecodable_messages=dict(arrays.undecodable),
     )
+
+
+def _skipped_note(undecodable: dict[str, int], prefix: str = "") -> str:
+    """The note for messages the bag reader skipped ("" when none): the metrics come from the rest."""
+    if not undecodable:
+        return ""
+    listed = ", ".join(f"{n} on {topic}" for topic, n in sorted(undecodable.items()))
+    return f"{prefix}undecodable messages skipped ({listed}); metrics from the rest"

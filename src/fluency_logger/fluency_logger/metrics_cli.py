@@ -34,6 +34,7 @@ COLUMNS = (
     ("contacts", "contacts", "{}"),
     ("reaction_time_violations", "late_stops", "{}"),
     ("completed", "done", "{}"),
+    ("undecodable_total", "skipped", "{}"),  # messages that did not decode (per topic: JSON, stderr)
 )
 
 
@@ -48,6 +49,7 @@ def _format(value, fmt: str) -> str:
 
 def _row(bag: str, metrics) -> dict:
     row = {"bag": bag, **metrics.as_dict()}
+    row["undecodable_total"] = sum(metrics.undecodable_messages.values())
     for k, radius in enumerate(metrics.mean_zone_radius_m, start=1):
         row[f"mean_zone_radius_{k}_m"] = radius
     return row
@@ -74,6 +76,15 @@ def _json_safe(value):
         return {k: _json_safe(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [_json_safe(v) for v in value]
+    return value
+
+
+def _csv_value(value):
+    """A CSV cell: lists joined with ';', dicts (undecodable messages per topic) as 'key=value;...'."""
+    if isinstance(value, dict):
+        return ";".join(f"{k}={v}" for k, v in value.items())
+    if isinstance(value, (list, tuple)):
+        return ";".join(map(str, value))
     return value
 
 
@@ -147,12 +158,7 @@ def main(argv: list[str] | None = None) -> int:
             writer = csv.DictWriter(handle, fieldnames=keys)
             writer.writeheader()
             for row in rows:
-                writer.writerow(
-                    {
-                        k: (";".join(map(str, v)) if isinstance(v, (list, tuple)) else v)
-                        for k, v in row.items()
-                    }
-                )
+                writer.writerow({k: _csv_value(v) for k, v in row.items()})
     return 1 if failed else 0
 
 

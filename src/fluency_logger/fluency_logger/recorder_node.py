@@ -56,6 +56,7 @@ from std_msgs.msg import Header
 from .bag_metadata import qos_profile
 from .bag_writer import SOFTWARE_VERSION, BagWriteError, BagWriter
 from .message_definitions import STAMP_NONE, MessageDefinition, MessageDefinitionError, load_definition
+from .ros_time import ns_to_sec_nanosec
 
 DEFAULT_EXCLUDE = ("/rosout", "/parameter_events")
 RUN_METADATA_KEYS = ("approach", "participant", "test", "seed", "software_version")
@@ -234,7 +235,7 @@ class RecorderNode(Node):
 
     def publish_progress(self, recorded_ns: int) -> None:
         msg = Header()
-        msg.stamp.sec, msg.stamp.nanosec = divmod(int(recorded_ns), 1_000_000_000)
+        msg.stamp.sec, msg.stamp.nanosec = ns_to_sec_nanosec(recorded_ns)
         self.progress_pub.publish(msg)
 
     def on_timer(self) -> None:

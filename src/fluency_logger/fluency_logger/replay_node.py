@@ -41,6 +41,7 @@ from rclpy.signals import SignalHandlerOptions
 from .bag_reader import BagError, RawMessage, iter_raw_messages, topic_qos_profiles
 from .cdr import set_stamp, stamp_ns
 from .recorder_node import message_class
+from .ros_time import ns_to_sec_nanosec
 
 
 def parse_remaps(entries: list[str]) -> dict[str, str]:
@@ -167,7 +168,7 @@ class ReplayNode(Node):
 
     def publish_clock_at(self, t_ns: int) -> None:
         msg = self.clock_type()
-        msg.clock.sec, msg.clock.nanosec = divmod(int(t_ns), 1_000_000_000)
+        msg.clock.sec, msg.clock.nanosec = ns_to_sec_nanosec(t_ns)
         self.clock_publisher.publish(msg)
 
     def play_on_clock(self, stop: threading.Event, spin) -> None:

@@ -28,7 +28,6 @@ from scipy import stats as sps
 
 ALPHA = 0.05  # paper: filled dot for p < 0.05 (and p < 0.01)
 PAPER_PAIRS_TEST_A = ((1, 3), (2, 3), (1, 2))  # column order of Table V
-PAPER_PAIRS_TEST_B = ((1, 2),)
 
 
 class StatisticsError(ValueError):

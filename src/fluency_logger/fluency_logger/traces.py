@@ -134,3 +134,4 @@ class RunArrays:
     topics: dict[str, tuple[str, int]] = field(default_factory=dict)  # name -> (type, message count)
     source: str = ""
     truncated: bool = False
+    undecodable: dict[str, int] = field(default_factory=dict)  # topic -> messages skipped (do not decode)

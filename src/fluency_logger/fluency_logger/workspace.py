@@ -8,7 +8,7 @@ region. Here the workspace is a vertical cylinder about the base z axis (``panda
 
 with R = 0.855 m (Panda reach) + 0.125 m (robot capsule radius) = 0.98 m, z in [0, 1.5] m by default
 (``data/metrics.yaml``). The human is the set of its capsules (head, trunk, upper arms, forearms;
-reference/parameters.md): a capsule intrudes when any of ``capsule_samples`` points along its axis, inflated
+docs/parameters.md "Capsules"): a capsule intrudes when any of ``capsule_samples`` points along its axis, inflated
 by its radius r, is inside; the human is inside when any capsule intrudes. Capsule end points are means of
 keypoints (e.g. mid-ears); an end point with a missing keypoint (confidence <= threshold) disables that
 capsule for that frame.

@@ -7,6 +7,7 @@ import functools
 from mcap_ros2._dynamic import serialize_dynamic
 
 from fluency_logger.message_definitions import load_definition
+from fluency_logger.ros_time import ns_to_stamp
 
 JOINT_NAMES = [f"panda_joint{i}" for i in range(1, 8)]
 KEYPOINT_NAMES = (
@@ -26,8 +27,7 @@ def encode(type_name: str, message: dict) -> bytes:
 
 
 def header(stamp_ns: int, frame_id: str = "panda_link0") -> dict:
-    sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
-    return {"stamp": {"sec": sec, "nanosec": nanosec}, "frame_id": frame_id}
+    return {"stamp": ns_to_stamp(stamp_ns), "frame_id": frame_id}
 
 
 def joint_state(stamp_ns: int, position, velocity, effort=(), names=JOINT_NAMES, frame_id="") -> bytes:
@@ -89,13 +89,8 @@ def stop_trajectory(stamp_ns: int, duration_s: float, n_points: int = 5) -> byte
     points = []
     for i in range(n_points):
         t = duration_s * i / max(n_points - 1, 1)
-        sec, nanosec = divmod(int(round(t * 1e9)), 1_000_000_000)
         points.append(
-            {
-                "positions": [0.1] * 7,
-                "velocities": [0.0] * 7,
-                "time_from_start": {"sec": sec, "nanosec": nanosec},
-            }
+            {"positions": [0.1] * 7, "velocities": [0.0] * 7, "time_from_start": ns_to_stamp(round(t * 1e9))}
         )
     return encode(
         "trajectory_msgs/msg/JointTrajectory",
@@ -104,8 +99,7 @@ def stop_trajectory(stamp_ns: int, duration_s: float, n_points: int = 5) -> byte
 
 
 def clock(stamp_ns: int) -> bytes:
-    sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
-    return encode("rosgraph_msgs/msg/Clock", {"clock": {"sec": sec, "nanosec": nanosec}})
+    return encode("rosgraph_msgs/msg/Clock", {"clock": ns_to_stamp(stamp_ns)})
 
 
 def marker_array(n: int = 3) -> bytes:

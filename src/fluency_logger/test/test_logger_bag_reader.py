@@ -219,16 +219,17 @@ def test_bad_bags_raise_bag_error_and_stay_untouched(tmp_path: Path) -> None:
     assert len(read_bag(tmp_path / "cut", allow_truncated=True).joints) > 0
     assert _digest(tmp_path / "cut") == before
 
-    with BagWriter(tmp_path / "bad_message") as bag:  # a valid file holding one cut message
+    # a valid file holding only a cut message: skipped and counted (test_logger_undecodable), no trace
+    with BagWriter(tmp_path / "bad_message") as bag:
         status = bag.add_topic("/ssm/status", "ssm_interfaces/msg/SafetyStatus")
         bag.write(status, lm.safety_status(T0)[:40], T0)
-    with pytest.raises(BagError, match="does not decode"):
-        read_bag(tmp_path / "bad_message")
+    arrays = read_bag(tmp_path / "bad_message")
+    assert arrays.safety is None and arrays.undecodable == {"/ssm/status": 1}
     with BagWriter(tmp_path / "bad_joint") as bag:
         joints = bag.add_topic("/joint_states", "sensor_msgs/msg/JointState")
         bag.write(joints, lm.joint_state(T0, [0] * 7, [0] * 7)[:30], T0)
-    with pytest.raises(BagError, match="does not decode"):
-        read_bag(tmp_path / "bad_joint")
+    arrays = read_bag(tmp_path / "bad_joint")
+    assert arrays.joints is None and arrays.undecodable == {"/joint_states": 1}
 
     corrupt = bytearray(mcap)
     chunk_at = mcap.index(b"zstd") + 40  # inside the first chunk's compressed records

@@ -217,3 +217,12 @@ def test_params_file_defaults() -> None:
     assert [c.name for c in PARAMS.human_capsules][:2] == ["head", "trunk"]
     assert PARAMS.human_capsules[0].radius_m == 0.16 and len(NAMES) == 18
     assert math.isclose(PARAMS.workspace.z_max_m, 1.5)
+
+
+def test_true_runs_are_the_contact_episodes():
+    from fluency_logger.metrics import true_runs
+
+    assert true_runs([]) == []
+    assert true_runs([False, False]) == []
+    assert true_runs([True]) == [(0, 0)]
+    assert true_runs([True, True, False, True, False, False, True, True]) == [(0, 1), (3, 3), (6, 7)]

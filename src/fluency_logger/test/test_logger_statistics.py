@@ -21,7 +21,7 @@ from fluency_logger.statistics import (
 )
 
 # Tables V and VI of the paper (means of approaches 1, 2, 3 and the printed Delta%), as in
-# shared/reference/paper_results.json.
+# src/ssm_bringup/ssm_bringup/data/paper_results.json.
 TABLES = {
     "test_A": {
         "t_s_s": ([0.17, 0.20, 0.40], {"1-3": 57.5, "2-3": 50.0, "1-2": 15.0}),

@@ -266,12 +266,6 @@ def transform_points(t, points) -> np.ndarray:
     return np.stack([t[i, 0] * x + t[i, 1] * y + t[i, 2] * z + t[i, 3] for i in range(3)], axis=-1)
 
 
-def rotation_angle_rad(r_a, r_b) -> float:
-    """Angle of the relative rotation R_a^T R_b [rad]."""
-    c = (np.trace(np.asarray(r_a).T @ np.asarray(r_b)) - 1.0) / 2.0
-    return float(np.arccos(np.clip(c, -1.0, 1.0)))
-
-
 # ----- projection -----------------------------------------------------------------------------------
 def project(points_cam, intrinsics: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
     """Pixels (..., 2) and depths Z (..., ) of points in the camera frame (NaN where Z <= NEAR_M)."""
@@ -294,7 +288,6 @@ def in_image(uv, intrinsics: Intrinsics) -> np.ndarray:
 
 
 # ----- deterministic noise -----------------------------------------------------------------------------
-_M64 = np.uint64(0xFFFFFFFFFFFFFFFF)
 _K = [np.uint64(k) for k in (0x9E3779B97F4A7C15, 0xBF58476D1CE4E5B9, 0x94D049BB133111EB, 0xD6E8FEB86659FD93)]
 
 

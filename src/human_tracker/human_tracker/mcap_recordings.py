@@ -23,17 +23,15 @@ topic with the wrong schema, or a message that does not decode raises ``Recordin
 
 from __future__ import annotations
 
-import os
-import re
-import sys
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from mcap.reader import NonSeekingReader
 from mcap_ros2.decoder import DecoderFactory
 from mcap_ros2.writer import Writer
 
+from fluency_logger.message_definitions import MessageDefinitionError, full_definition_text
+from fluency_logger.ros_time import ns_to_stamp, stamp_to_ns
 from human_tracker.frames import Person, SkeletonFrame
 from human_tracker.skeleton_files import RecordingError, SkeletonRecording
 from ssm_supervisor.keypoints import KEYPOINT_INDEX, KEYPOINT_NAMES, NUM_KEYPOINTS
@@ -45,91 +43,27 @@ KEYPOINTS_2D_TOPIC = "/human/keypoints_2d"
 SKELETONS_TYPE = "ssm_interfaces/msg/Skeletons"
 IMAGE_TYPE = "sensor_msgs/msg/Image"
 CAMERA_INFO_TYPE = "sensor_msgs/msg/CameraInfo"
-_BUILTIN = {
-    "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32", "uint32",
-    "int64", "uint64", "string", "wstring",
-}  # fmt: skip
 MAX_RECORD_BYTES = 256 * 2**20
 
 
 # ----- message definitions ------------------------------------------------------------------------------
-def _share_dirs() -> list[Path]:
-    dirs = [Path(p) / "share" for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
-    return dirs + [Path(sys.prefix) / "share"]
-
-
-def _msg_file(pkg: str, name: str) -> Path:
-    for share in _share_dirs():
-        f = share / pkg / "msg" / f"{name}.msg"
-        if f.is_file():
-            return f
-    raise RecordingError(
-        f"message definition {pkg}/msg/{name}.msg not found under {[str(d) for d in _share_dirs()]}"
-    )
-
-
-def _split(type_name: str) -> tuple[str, str]:
-    parts = type_name.split("/")
-    if len(parts) == 3 and parts[1] == "msg":
-        return parts[0], parts[2]
-    if len(parts) == 2:
-        return parts[0], parts[1]
-    raise RecordingError(f"bad message type name {type_name!r} (need pkg/msg/Name)")
-
-
 def message_definition(type_name: str) -> str:
-    """Concatenated ros2msg definition of ``pkg/msg/Name`` and all its dependencies (rosbag2 layout)."""
-    pkg, name = _split(type_name)
-    text = _msg_file(pkg, name).read_text(encoding="utf-8")
-    seen: list[tuple[str, str]] = []
-    order: list[tuple[str, str, str]] = []
-
-    def visit(p: str, t: str):
-        for line in t.splitlines():
-            line = line.split("#", 1)[0].strip()
-            if (
-                not line
-                or "=" in line.split()[-1]
-                or (len(line.split()) > 2 and line.split()[2].startswith("="))
-            ):
-                continue
-            ftype = re.sub(r"\[.*\]$", "", line.split()[0])
-            ftype = re.sub(r"<=\d+$", "", ftype)
-            if ftype in _BUILTIN:
-                continue
-            dp, dn = ftype.split("/") if "/" in ftype else (p, ftype)
-            if dp == "msg":  # pkg/msg/Name inside definitions
-                dp, dn = ftype.split("/")[0], ftype.split("/")[-1]
-            if (dp, dn) in seen:
-                continue
-            seen.append((dp, dn))
-            dtext = _msg_file(dp, dn).read_text(encoding="utf-8")
-            order.append((dp, dn, dtext))
-            visit(dp, dtext)
-
-    visit(pkg, text)
-    out = text.rstrip() + "\n"
-    for dp, dn, dtext in order:
-        out += "=" * 80 + f"\nMSG: {dp}/{dn}\n" + dtext.rstrip() + "\n"
-    return out
+    """Concatenated ros2msg definition of ``pkg/msg/Name`` and all its dependencies, in rosbag2's layout
+    (``fluency_logger.message_definitions``); RecordingError when a .msg file is not installed."""
+    try:
+        return full_definition_text(type_name)
+    except MessageDefinitionError as exc:
+        raise RecordingError(f"message definition of {type_name!r}: {exc}") from exc
 
 
 # ----- helpers -----------------------------------------------------------------------------------------
-def _stamp(ns: int) -> dict:
-    return {"sec": int(ns // 1_000_000_000), "nanosec": int(ns % 1_000_000_000)}
-
-
-def _ns(stamp) -> int:
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
-
-
 def _point(p) -> dict:
     return {"x": float(p[0]), "y": float(p[1]), "z": float(p[2])}
 
 
 def skeletons_message(stamp_ns: int, frame_id: str, people) -> dict:
     """A Skeletons message (dict for mcap_ros2) from ``Person`` objects."""
-    header = {"stamp": _stamp(stamp_ns), "frame_id": frame_id}
+    header = {"stamp": ns_to_stamp(stamp_ns), "frame_id": frame_id}
     return {
         "header": header,
         "skeletons": [
@@ -245,7 +179,7 @@ def read_skeletons_mcap(path, topic: str = SKELETONS) -> SkeletonRecording:
             people.append(person)
             notes += [f"{src}: {x}" for x in n if f"{src}: {x}" not in notes]
         frame_ids.add(msg.header.frame_id or "panda_link0")
-        items.append((_ns(msg.header.stamp), tuple(people)))
+        items.append((stamp_to_ns(msg.header.stamp), tuple(people)))
     if len(frame_ids) > 1:
         raise RecordingError(f"{src}: messages use several frame_id values {sorted(frame_ids)}")
     items.sort(key=lambda x: x[0])
@@ -293,7 +227,7 @@ def write_depth_mcap(
         s_info = w.register_msgdef(CAMERA_INFO_TYPE, message_definition(CAMERA_INFO_TYPE))
         s_kp = w.register_msgdef(SKELETONS_TYPE, message_definition(SKELETONS_TYPE))
         for fr in frames:
-            header = {"stamp": _stamp(fr.stamp_ns), "frame_id": frame_id}
+            header = {"stamp": ns_to_stamp(fr.stamp_ns), "frame_id": frame_id}
             img = np.ascontiguousarray(fr.depth, dtype="<u2")
             h, wd = img.shape
             info = {
@@ -401,7 +335,7 @@ def read_depth_mcap(
                     emit(ns)
                 waiting.clear()
             return
-        ns = _ns(msg.header.stamp)
+        ns = stamp_to_ns(msg.header.stamp)
         if topic == depth_topic:
             depth[ns] = _image_array(msg, src)
         else:

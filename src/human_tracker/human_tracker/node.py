@@ -30,6 +30,7 @@ from ssm_interfaces.msg import Skeleton, Skeletons
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
+from fluency_logger.ros_time import s_to_stamp
 from human_tracker.frames import SkeletonFrame
 from human_tracker.tracker_params import (
     PARAMETERS,
@@ -63,11 +64,6 @@ usage: tracker [--help] [--ros-args -p name:=value ...]
 parameters (name, default, meaning):
 {params}
 """
-
-
-def s_to_time(t_s: float) -> Time:
-    sec = math.floor(t_s)
-    return Time(sec=int(sec), nanosec=min(int(round((t_s - sec) * 1e9)), 999_999_999))
 
 
 def skeletons_msg(frame: SkeletonFrame, stamp: Time) -> Skeletons:
@@ -184,7 +180,7 @@ class TrackerNode(Node):
         if frame.index == self._last_index:
             return
         self._last_index = frame.index
-        stamp = s_to_time(self._t0_s + frame.t_s)
+        stamp = s_to_stamp(self._t0_s + frame.t_s, Time)
         self.pub.publish(skeletons_msg(frame, stamp))
         self.published += 1
         if self.params.publish_markers:

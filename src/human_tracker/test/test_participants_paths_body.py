@@ -10,7 +10,7 @@ from human_tracker.participants import ParticipantError, cohort, load_ranges, pa
 from human_tracker.paths import PathError, load_floor_plan, load_path
 from ssm_supervisor.keypoints import KEYPOINT_INDEX as K
 
-# supervisor segment sanity limits (reference parameters.md): longer segments are dropped as tracking errors
+# supervisor segment sanity limits (docs/parameters.md "Capsules"): longer segments are dropped as tracking errors
 LIMITS_M = {"head": 0.21, "trunk": 0.535, "upper_arm": 0.355, "forearm": 0.305}
 
 

@@ -2,7 +2,7 @@
 
 Franka's controller derives velocity, acceleration and jerk of a joint position command from successive
 commanded positions (backward finite differences at dt = 1 ms) and rejects a command that leaves Table II
-(parameters.md: Franka's "control parameters" page, libfranka ``rate_limiting.h``) with a motion-generator
+(docs/parameters.md "Franka Emika Panda": Franka's "control parameters" page, libfranka ``rate_limiting.h``) with a motion-generator
 error. Here, for commanded positions q_k:
 
     v_k = (q_k - q_{k-1}) / dt,   a_k = (v_k - v_{k-1}) / dt,   j_k = (a_k - a_{k-1}) / dt

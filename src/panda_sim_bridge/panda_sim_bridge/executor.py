@@ -45,11 +45,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from panda_sim_bridge.retiming import MIN_DURATION_S, SAFETY_FACTOR, plan_resume
+from panda_sim_bridge.scaled import DEFAULT_LIMITS, ScaledSegment
 from panda_sim_bridge.segments import (
     DONE,
     ERROR,
     MODES,
     MOVING,
+    RUNNING,
     STOPPED,
     HoldSegment,
     NominalSegment,
@@ -59,6 +61,7 @@ from panda_sim_bridge.segments import (
 from panda_sim_bridge.stops import STOP_TIME_WC_S, StopRequest, plan_feasible_stop
 from panda_sim_bridge.tasks import Task
 from ssm_supervisor.robot_model import JointLimits, load_limits
+from ssm_supervisor.time_scaling import AlphaTransition, ScalingLimits, clamp_override, retarget
 
 EPS_S = 1e-9  # time comparisons on the tick grid
 
@@ -67,15 +70,19 @@ EPS_S = 1e-9  # time comparisons on the tick grid
 class ExecutorConfig:
     """Executor parameters (defaults with their sources)."""
 
-    dt_s: float = 0.001  # libfranka joint position interface at 1 kHz (parameters.md)
+    dt_s: float = 0.001  # libfranka joint position interface at 1 kHz (docs/parameters.md)
     watchdog_timeout_s: float | None = 0.10  # two supervisor periods at 20 Hz (paper sec. 3.1); None = off
     missing_stop_timeout_s: float | None = 0.10  # "not clear" without a stop trajectory; None = off
     wait_for_clear_to_start: bool = True  # start the task only once the supervisor clears it
     stop_time_wc_s: float = STOP_TIME_WC_S  # t_s,wc = 0.40 s, paper Table V
-    resume_min_duration_s: float = MIN_DURATION_S  # lab code restart >= 0.5 s (parameters.md)
-    resume_safety_factor: float = SAFETY_FACTOR  # lab code toll = 0.8 (parameters.md)
+    resume_min_duration_s: float = MIN_DURATION_S  # lab code restart >= 0.5 s (docs/parameters.md)
+    resume_safety_factor: float = SAFETY_FACTOR  # lab code toll = 0.8 (docs/parameters.md)
     reference_horizon_s: float = 0.25  # reference window published for the supervisor (COMMON brief)
     reference_step_s: float = 0.005
+    # speed override (issue 14, ``push_override``): off = the nominal rate, as Approaches 1-3
+    speed_override: bool = False
+    override_timeout_s: float | None = 0.10  # none for two supervisor periods -> stop (as the watchdog)
+    scaling_limits: ScalingLimits = DEFAULT_LIMITS  # |d alpha/dt|, |d2 alpha/dt2| (``scaled.DEFAULT_LIMITS``)
 
 
 @dataclass
@@ -83,6 +90,7 @@ class Counters:
     """What happened so far (the counts of ssm_interfaces/TaskStatus and a few more)."""
 
     stops: int = 0  # stops engaged (supervisor, watchdog, missing-stop guard, malformed messages)
+    overrides: int = 0  # speed overrides applied (slow-downs and speed-ups are not stops)
     watchdog_stops: int = 0  # of which started by the executor itself (watchdog or missing-stop guard)
     late_stops: int = 0  # stops whose start time had passed on arrival (reaction-time violations)
     ignored_stops: int = 0  # stops received while already stopping / stopped / done / in error
@@ -122,8 +130,18 @@ class Executor:
     """Runs a task with stops, resumes and a watchdog (module docstring). Pure: no clock, no ROS."""
 
     def __init__(
-        self, task: Task, limits: JointLimits | None = None, config: ExecutorConfig | None = None, model=None
+        self,
+        task: Task,
+        limits: JointLimits | None = None,
+        config: ExecutorConfig | None = None,
+        model=None,
+        start_s: float = 0.0,
     ):
+        """``start_s``: the nominal time the task starts from at t = 0 (default its beginning). Waiting for
+        the first clear, the robot rests at q_n(start_s) and starts with a resume ramp from there; without
+        waiting it is already running there at full speed (a cell joined mid-task, e.g. the safety suite)."""
+        if not (math.isfinite(start_s) and 0.0 <= start_s < task.duration_s):
+            raise ValueError(f"start_s must be in [0, {task.duration_s}) s, got {start_s!r}")
         self.task = task
         self.limits = limits or load_limits()
         self.config = config or ExecutorConfig()
@@ -141,10 +159,14 @@ class Executor:
         self.done_time_s: float | None = None
         self.error_reason = ""
         self.last_resume = None  # retiming.RampCheck of the last resume
+        self._alpha_target = 1.0  # the latest applied speed override (``push_override``)
+        self._overrides: list[tuple[float, float]] = []  # pending (start time, alpha)
+        self._last_override_arrival_s = 0.0  # as the status watchdog: starts as if one had just arrived
+        self.override_note = ""  # why the latest override was changed (NaN, outside [0, 1]); "" if valid
         if self.config.wait_for_clear_to_start:
-            self._segment = HoldSegment(STOPPED, 0.0, task.q_start, 0.0, waiting=True)
+            self._segment = HoldSegment(STOPPED, 0.0, task.state(start_s)[0], float(start_s), waiting=True)
         else:
-            self._segment = NominalSegment(task, 0.0, 0.0)
+            self._segment = NominalSegment(task, 0.0, float(start_s))
             self.start_time_s = 0.0
 
     # ----- state --------------------------------------------------------------------------------------
@@ -214,6 +236,30 @@ class Executor:
         elif self._not_clear_since_s is None:
             self._not_clear_since_s = self.time_s
 
+    def push_override(self, alpha, start_time_s: float) -> None:
+        """A speed override alpha (``/ssm/speed_override``) to apply from ``start_time_s`` (t0 + t_r; at once
+        if past). NaN -> 0 and outside [0, 1] -> the nearer bound, with the reason in ``override_note``.
+        Ignored (counted in events) unless ``config.speed_override``."""
+        if not self.config.speed_override:
+            self._event("override_ignored", "speed override while the executor does not follow one")
+            return
+        value, note = clamp_override(alpha)
+        self.override_note = note
+        if note:
+            self._event("override_clamped", note)
+        self._last_override_arrival_s = self.time_s
+        start = float(start_time_s) if math.isfinite(float(start_time_s)) else self.time_s
+        self._overrides.append((max(start, self.time_s), value))
+        self._overrides.sort(key=lambda o: o[0])
+
+    @property
+    def speed_override(self) -> float:
+        """alpha commanded at the last tick (1 at the nominal rate; 0 at rest when not moving)."""
+        seg = self._segment
+        if isinstance(seg, ScaledSegment):
+            return seg.alpha_state(self.time_s)[0]
+        return 1.0 if isinstance(seg, NominalSegment) else 0.0
+
     def fail(self, reason: str, q_hold: np.ndarray) -> None:
         """The arm went into its error state: hold at ``q_hold`` from now on (no recovery)."""
         if self._segment.mode == ERROR:
@@ -271,8 +317,15 @@ class Executor:
                 due.append(
                     (ms, 3, lambda: self._start_stop(StopRequest(max(ms, now), wc, source="missing_stop")))
                 )
+            ow = self._override_deadline()
+            if ow <= t + EPS_S:
+                stale = StopRequest(max(ow, now), wc, source="override_watchdog")
+                due.append((ow, 3, lambda: self._start_stop(stale)))
         elif seg.mode == STOPPED and self._may_resume():
             due.append((now, 4, lambda: self._start_resume(max(now, seg.t_start))))
+        if self._overrides and self._overrides[0][0] <= t + EPS_S:
+            t_o = max(self._overrides[0][0], now)
+            due.append((t_o, 5, lambda: self._apply_override(*self._overrides.pop(0))))
         if not due:
             return False
         min(due, key=lambda d: (d[0], d[1]))[2]()
@@ -285,7 +338,21 @@ class Executor:
                 times.append(self._pending[0].start_time_s)
             times.append(self._watchdog_deadline())
             times.append(self._missing_stop_deadline())
+            times.append(self._override_deadline())
+        if self._overrides:
+            times.append(self._overrides[0][0])
         return min(times)
+
+    def _override_deadline(self) -> float:
+        """No speed override for ``override_timeout_s`` while moving: the robot stops (never holds its speed)."""
+        timeout = self.config.override_timeout_s
+        if not self.config.speed_override or timeout is None:
+            return math.inf
+        return self._last_override_arrival_s + timeout
+
+    def _override_fresh(self) -> bool:
+        deadline = self._override_deadline()
+        return deadline == math.inf or self.time_s < deadline - EPS_S
 
     def _watchdog_deadline(self) -> float:
         timeout = self.config.watchdog_timeout_s
@@ -305,6 +372,7 @@ class Executor:
         return (
             self._status_clear
             and self._status_fresh()
+            and self._override_fresh()
             and self._status_stamp_s >= self._resume_after_stamp_s - EPS_S
         )
 
@@ -319,13 +387,17 @@ class Executor:
         elif self._segment.mode == STOPPED:
             self._event("stopped", f"at rest at s = {self._segment.s:.3f} s", seg.t_end)
 
-    def _successor(self, seg):
-        if isinstance(seg, NominalSegment):
+    def _successor(self, seg, target: float | None = None):
+        """The segment after ``seg``; after a resume the rate goes on toward ``target`` (default: the latest
+        applied override)."""
+        if isinstance(seg, (NominalSegment, ScaledSegment)):
             return HoldSegment(DONE, seg.t_end, self.task.q_end, self.task.duration_s)
         if isinstance(seg, ResumeSegment):
             if seg.reaches_end:
                 return HoldSegment(DONE, seg.t_end, self.task.q_end, self.task.duration_s)
-            return NominalSegment(self.task, seg.t_end, seg.ramp.s_end)
+            nominal = NominalSegment(self.task, seg.t_end, seg.ramp.s_end)
+            target = self._alpha_target if target is None else target
+            return self._scaled(nominal, seg.t_end, target) if target < 1.0 else nominal
         if isinstance(seg, StopSegment):
             return HoldSegment(STOPPED, seg.t_end, seg.q_rest, seg.s_hold)
         raise AssertionError(f"segment {seg!r} has no successor")
@@ -347,7 +419,7 @@ class Executor:
         stop, late_by, mismatch, adjusted = self._stop_segment(self._segment, request)
         c = self.counters
         c.stops += 1
-        if request.source in ("watchdog", "missing_stop"):
+        if request.source in ("watchdog", "missing_stop", "override_watchdog"):
             c.watchdog_stops += 1
         if late_by > EPS_S:
             c.late_stops += 1
@@ -362,6 +434,27 @@ class Executor:
         if late_by > EPS_S:
             detail += f", late by {1e3 * late_by:.1f} ms"
         self._event("stop", detail, stop.t_start)
+
+    def _scaled(self, seg, t: float, alpha: float):
+        """``seg`` with the override ``alpha`` commanded at ``t`` (pure): a running segment is re-timed
+        (``time_scaling.retarget``); other segments are returned as they are."""
+        if isinstance(seg, ScaledSegment):
+            current = seg.transition
+        elif isinstance(seg, NominalSegment):
+            current = AlphaTransition.constant(t, seg.nominal_time(t), 1.0)
+        else:
+            return seg
+        new = retarget(current, t, alpha, self.config.scaling_limits)
+        if new is current and isinstance(seg, ScaledSegment):
+            return seg
+        if new.duration_s == 0.0 and new.target == 1.0:
+            return NominalSegment(self.task, t, new.s_start_s)
+        return ScaledSegment(self.task, new)
+
+    def _apply_override(self, t: float, alpha: float) -> None:
+        self._alpha_target = alpha
+        self.counters.overrides += 1
+        self._segment = self._scaled(self._segment, max(t, self.time_s), alpha)
 
     def _start_resume(self, t_start: float) -> None:
         hold = self._segment
@@ -399,12 +492,17 @@ class Executor:
         q, dq, ddq = np.empty((m, 7)), np.empty((m, 7)), np.empty((m, 7))
         seg = self._segment
         pending = list(self._pending) if seg.mode in MOVING else []
+        overrides = list(self._overrides)
+        target = self._alpha_target
         i = 0
-        for _ in range(16):
+        for _ in range(64):
             end = seg.t_end
             stop_next = bool(pending) and pending[0].start_time_s < end
             if stop_next:
                 end = pending[0].start_time_s
+            override_next = bool(overrides) and overrides[0][0] < end
+            if override_next:
+                end, stop_next = overrides[0][0], False
             j = int(np.searchsorted(times, end - EPS_S, side="left")) if end < math.inf else m
             j = max(j, i)
             if j > i:
@@ -412,9 +510,27 @@ class Executor:
             i = j
             if i >= m:
                 break
-            if stop_next:
+            if override_next:
+                t_o, target = overrides.pop(0)
+                seg = self._scaled(seg, max(t_o, self.time_s), target)
+            elif stop_next:
                 seg = self._stop_segment(seg, pending.pop(0))[0]
                 pending.clear()
             else:
-                seg = self._successor(seg)
+                seg = self._successor(seg, target)
         return ReferenceWindow(times, q, dq, ddq)
+
+    def scaling_preview(self):
+        """The planned rate of a running task: the ``AlphaTransition`` from the last tick with the pending
+        overrides applied (what the supervisor's ``speed_scaling`` predicts from), or None when the task is not
+        running (stopping, stopped, resuming, done: the override does not act there) or the executor does not
+        follow an override (``config.speed_override`` false: a supervisor must not plan on one)."""
+        seg = self._segment
+        if seg.mode != RUNNING or self._pending or not self.config.speed_override:
+            return None
+        t = self.time_s
+        for t_o, alpha in self._overrides:
+            seg = self._scaled(seg, max(t_o, t), alpha)
+        if isinstance(seg, ScaledSegment):
+            return seg.transition
+        return AlphaTransition.constant(t, seg.nominal_time(t), 1.0)

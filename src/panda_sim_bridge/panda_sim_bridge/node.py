@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from fluency_logger.ros_time import ns_to_sec_nanosec, s_to_sec_nanosec, stamp_to_ns, stamp_to_s
+
 UNRECORDED_TOPICS = ("/rosout", "/parameter_events")  # the recorder's default exclusions
 
 PARAMETERS = (
@@ -42,6 +44,17 @@ PARAMETERS = (
     ),
     ("wait_for_clear", True, "start the task only after a /ssm/status with clear_to_resume"),
     ("stop_time_wc_s", 0.40, "t_s,wc of watchdog and fail-safe stops [s] (paper Table V)"),
+    (
+        "speed_override",
+        False,
+        "follow the speed override (Approach 4, issue 14): SafetyStatus.speed_override, the value of"
+        " /ssm/speed_override in the stamped status of its cycle; none for 0.1 s while moving -> stop",
+    ),
+    (
+        "speed_override_delay_s",
+        0.05,
+        "an override takes effect this long after its status stamp t0: t_r, as the stops [s]",
+    ),
     ("plant_friction", "none", "dynamic mode: friction of the simulated robot (none, viscous_coulomb, gaz)"),
     ("controller_friction", "none", "dynamic mode: friction the tracking controller compensates"),
     (
@@ -181,12 +194,12 @@ def parse_stop_message(msg) -> tuple[int, float, np.ndarray, np.ndarray | None, 
     q = vec(first.positions, "positions", optional=False)
     dq = vec(first.velocities, "velocities", optional=True)
     ddq = vec(first.accelerations, "accelerations", optional=True)
-    t0 = first.time_from_start.sec + 1e-9 * first.time_from_start.nanosec
-    t1 = last.time_from_start.sec + 1e-9 * last.time_from_start.nanosec
+    t0 = stamp_to_s(first.time_from_start)
+    t1 = stamp_to_s(last.time_from_start)
     stop_time_s = t1 - t0
     if not (math.isfinite(stop_time_s) and stop_time_s > 0.0):
         raise StopMessageError(f"stop trajectory duration must be positive, got {stop_time_s!r} s")
-    stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec + int(round(t0 * 1e9))
+    stamp_ns = stamp_to_ns(msg.header.stamp) + int(round(t0 * 1e9))
     return stamp_ns, stop_time_s, q, dq, ddq
 
 
@@ -242,6 +255,7 @@ def _make_node_class():
     from std_msgs.msg import Header
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+    from fluency_logger.cdr import stamp_ns as header_stamp_ns
     from panda_sim_bridge.arm import ArmConfig
     from panda_sim_bridge.executor import ExecutorConfig
     from panda_sim_bridge.sim_step import RobotSim
@@ -249,7 +263,6 @@ def _make_node_class():
     from panda_sim_bridge.tasks import load_task
     from ssm_supervisor import topics
     from ssm_supervisor.robot_model import JOINT_NAMES, PandaModel
-    from ssm_supervisor.serialized import header_stamp_ns
 
     class SimNode(Node):
         def __init__(self):
@@ -270,6 +283,7 @@ def _make_node_class():
                 missing_stop_timeout_s=off(p["missing_stop_timeout_s"]),
                 wait_for_clear_to_start=bool(p["wait_for_clear"]),
                 stop_time_wc_s=float(p["stop_time_wc_s"]),
+                speed_override=bool(p["speed_override"]),
             )
             arm_config = ArmConfig(
                 mode=str(p["mode"]),
@@ -300,6 +314,7 @@ def _make_node_class():
             self.pub_clock = self.create_publisher(Clock, topics.CLOCK, reliable) if self.sim_time else None
             self.create_subscription(JointTrajectory, topics.STOP_TRAJECTORY, self._on_stop, reliable)
             self.create_subscription(SafetyStatus, topics.SAFETY_STATUS, self._on_status, reliable)
+            self.follow_override = bool(p["speed_override"])
             self.lockstep_skeletons = self.sim_time and bool(p["lockstep_skeletons"])
             if self.lockstep_skeletons:
                 from ssm_interfaces.msg import Skeletons
@@ -316,8 +331,7 @@ def _make_node_class():
             w = self.sim.reference_window()
             for t in w.times_s - w.times_s[0]:
                 pt = JointTrajectoryPoint()
-                pt.time_from_start.sec = int(t)
-                pt.time_from_start.nanosec = int(round((t - int(t)) * 1e9))
+                pt.time_from_start.sec, pt.time_from_start.nanosec = s_to_sec_nanosec(t)
                 self._ref_points.append(pt)
             self._TaskStatus = TaskStatus
             self._Clock = Clock
@@ -369,8 +383,8 @@ def _make_node_class():
         def _on_skeletons(self, data: bytes) -> None:
             """Raw Skeletons: only the header stamp matters, for the lockstep."""
             try:
-                stamp_ns = header_stamp_ns(data)
-                if stamp_ns > 0:
+                stamp_ns = header_stamp_ns(data)  # None: unset or unreadable
+                if stamp_ns is not None:
                     self.latest_skeleton_ns = max(self.latest_skeleton_ns, stamp_ns)
                     self.skeletons_silent = False
                     self.status_seen.set()
@@ -380,8 +394,8 @@ def _make_node_class():
         def _on_progress(self, name: str, data: bytes) -> None:
             """Raw std_msgs/Header of a recorder's progress: the newest instant it recorded."""
             try:
-                stamp_ns = header_stamp_ns(data)
-                if stamp_ns > 0:
+                stamp_ns = header_stamp_ns(data)  # None: unset or unreadable
+                if stamp_ns is not None:
                     self.recorded_ns[name] = max(self.recorded_ns[name], stamp_ns)
                     self.recorders_silent.discard(name)
                     self.status_seen.set()
@@ -390,8 +404,10 @@ def _make_node_class():
 
         def _on_status(self, msg) -> None:
             try:
-                stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+                stamp_ns = stamp_to_ns(msg.header.stamp)
                 self.inbox.append(("status", (bool(msg.clear_to_resume), stamp_ns)))
+                if self.follow_override:  # in the same message as clear_to_resume, stamped t0 (issue 14)
+                    self.inbox.append(("override", (msg.speed_override, stamp_ns)))
                 if stamp_ns > 0:  # an unstamped status must not engage (and stall) the lockstep
                     self.latest_status_ns = max(self.latest_status_ns, stamp_ns)
                     self.status_silent = False
@@ -411,6 +427,10 @@ def _make_node_class():
                     if kind == "status":
                         clear, stamp_ns = value
                         sim.push_status(clear, self._task_time(stamp_ns) if stamp_ns else sim.time_s)
+                    elif kind == "override":  # takes effect at t0 + t_r, as the stop of the same cycle
+                        alpha, stamp_ns = value
+                        start = self._task_time(stamp_ns) if stamp_ns else sim.time_s
+                        sim.push_override(alpha, start + float(self.p["speed_override_delay_s"]))
                     elif kind == "stop":
                         stamp_ns, t_s, q, dq, ddq = value
                         start = self._task_time(stamp_ns) if stamp_ns else sim.time_s
@@ -573,7 +593,7 @@ def _make_node_class():
 
         def _publish_clock(self, stamp_ns: int) -> None:
             clock = self._Clock()
-            clock.clock.sec, clock.clock.nanosec = divmod(stamp_ns, 1_000_000_000)
+            clock.clock.sec, clock.clock.nanosec = ns_to_sec_nanosec(stamp_ns)
             self.pub_clock.publish(clock)
 
         def _behind(self, stamp_ns: int, lags_ns: dict) -> list[str]:
@@ -635,7 +655,7 @@ def _make_node_class():
                     )
 
         def _stamp(self, header, stamp_ns: int) -> None:
-            header.stamp.sec, header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+            header.stamp.sec, header.stamp.nanosec = ns_to_sec_nanosec(stamp_ns)
 
         def _publish_joint_state(self, stamp_ns: int) -> None:
             arm = self.sim.arm
@@ -673,6 +693,8 @@ def _make_node_class():
             msg.tracking_error_rad = float(s.tracking_error_rad)
             msg.done = bool(s.done)
             msg.error = s.error
+            msg.speed_override = float(s.speed_override)
+            msg.override_note = s.override_note
             self.pub_status.publish(msg)
 
     return SimNode

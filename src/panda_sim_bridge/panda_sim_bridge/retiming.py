@@ -21,7 +21,7 @@ Duration rule: the smallest T >= ``min_duration_s`` of the sequence min_duration
 sampled ramp (1 ms) meets every Table II limit times ``safety_factor`` (velocity, acceleration, jerk, and,
 with a robot model, torque and torque rate by inverse dynamics). The authors' lab code restarts with a new
 rest-to-rest quintic of duration max(15 dq / (8 v_peak), sqrt(10 dq / (sqrt(3) a_peak))), at least 0.5 s
-(parameters.md, "restart after a stop"): the same peak formulas for a quintic, and the same 0.5 s floor.
+(docs/parameters.md, "Supervisory controller", "restart after a stop"): the same peak formulas for a quintic, and the same 0.5 s floor.
 """
 
 from __future__ import annotations
@@ -33,8 +33,8 @@ import numpy as np
 from panda_sim_bridge.tasks import Task
 from ssm_supervisor.robot_model import JointLimits
 
-MIN_DURATION_S = 0.5  # lab code stop_trajectory.py: restart quintic of at least 0.5 s (parameters.md)
-SAFETY_FACTOR = 0.8  # lab code toll = 0.8 on every limit (parameters.md)
+MIN_DURATION_S = 0.5  # lab code stop_trajectory.py: restart quintic of at least 0.5 s (docs/parameters.md)
+SAFETY_FACTOR = 0.8  # lab code toll = 0.8 on every limit (docs/parameters.md)
 SAMPLE_S = 0.001  # check the ramp at the 1 kHz command rate
 
 

@@ -24,7 +24,7 @@ import numpy as np
 from panda_sim_bridge.arm import ArmConfig, DynamicArm, KinematicArm
 from panda_sim_bridge.command_check import CommandMonitor, Violation
 from panda_sim_bridge.executor import Block, Executor, ExecutorConfig, ReferenceWindow
-from panda_sim_bridge.segments import ERROR, MODES
+from panda_sim_bridge.segments import ERROR, MODES, STOPPED
 from panda_sim_bridge.stops import StopRequest
 from panda_sim_bridge.tasks import Task, load_task
 from ssm_supervisor.robot_model import JointLimits, load_limits
@@ -61,6 +61,8 @@ class SimStatus:
     max_tracking_error_rad: float  # the same, max since start
     done: bool
     error: str
+    speed_override: float = 1.0  # alpha commanded at the last tick (issue 14; 1 = nominal rate)
+    override_note: str = ""  # why the latest override was clamped (NaN -> 0, outside [0, 1]); "" if valid
 
 
 @dataclass(frozen=True)
@@ -83,7 +85,9 @@ class RobotSim:
     """The simulated Panda with its task executor, stepped 1 ms at a time (module docstring).
 
     ``model``: an ``ssm_supervisor.robot_model.PandaModel`` (optional in kinematic mode: with it, efforts
-    and the resume's torque check are computed; created if None in dynamic mode).
+    and the resume's torque check are computed; created if None in dynamic mode). ``start_s``: the nominal
+    time the task starts from (``Executor``); a running start (``wait_for_clear_to_start`` false) mid-task
+    puts the kinematic arm and the command history on the task's motion at that instant.
     """
 
     def __init__(
@@ -95,6 +99,7 @@ class RobotSim:
         arm_config: ArmConfig | None = None,
         model=None,
         limits: JointLimits | None = None,
+        start_s: float = 0.0,
     ):
         self.task = load_task(task) if isinstance(task, str) else task
         arm_config = arm_config or ArmConfig()
@@ -104,15 +109,22 @@ class RobotSim:
             raise ValueError(f"mode must be 'kinematic' or 'dynamic', got {arm_config.mode!r}")
         self.arm_config = arm_config
         self.limits = limits or (model.limits if model is not None else load_limits())
-        self.executor = Executor(self.task, self.limits, executor_config, model)
+        self.executor = Executor(self.task, self.limits, executor_config, model, start_s=start_s)
         self.dt_s = self.executor.dt_s
-        q0 = self.task.q_start
+        q0, dq0, ddq0 = self.executor.commanded_state()
+        running = self.executor.mode != STOPPED
+        if running and arm_config.mode != "kinematic":
+            raise ValueError("a running start (wait_for_clear_to_start false) needs the kinematic arm")
         self.monitor = CommandMonitor(self.limits, self.dt_s, q0)
+        if running:  # the commands of the two ticks before t = 0, then t = 0 (backward differences)
+            self.monitor.accept(self.task.evaluate(start_s + self.dt_s * np.array([-2.0, -1.0, 0.0]), 0)[0])
         if arm_config.mode == "dynamic":
             plant, controller = _dynamic_models(model, arm_config)
             self.arm = DynamicArm(q0, plant, controller, arm_config, self.dt_s)
         else:
             self.arm = KinematicArm(q0, model)
+            if running:
+                self.arm.track(q0, dq0, ddq0)
         self._kinematic = arm_config.mode == "kinematic"
         self.violation: Violation | None = None
         self.max_tracking_error_rad = 0.0
@@ -122,7 +134,7 @@ class RobotSim:
         self._i = self._n = 0
         self._bad = -1
         self._pending_violation: Violation | None = None
-        self._cmd = (q0, np.zeros(7), np.zeros(7))
+        self._cmd = (q0, dq0, ddq0)
 
     # ----- time and state -----------------------------------------------------------------------------
     @property
@@ -181,6 +193,8 @@ class RobotSim:
             max_tracking_error_rad=self.max_tracking_error_rad,
             done=ex.done,
             error=ex.error_reason,
+            speed_override=ex.speed_override,
+            override_note=ex.override_note,
         )
 
     # ----- inputs -------------------------------------------------------------------------------------
@@ -197,6 +211,15 @@ class RobotSim:
         """A supervisor status (``SafetyStatus.clear_to_resume``) stamped ``stamp_s`` [s] (default: now)."""
         self._drop_block()
         self.executor.push_status(clear_to_resume, self.time_s if stamp_s is None else float(stamp_s))
+
+    def push_override(self, alpha, start_time_s: float | None = None) -> None:
+        """A speed override alpha from ``start_time_s`` (t0 + t_r) [s] (default: now); ``Executor.push_override``."""
+        self._drop_block()
+        self.executor.push_override(alpha, self.time_s if start_time_s is None else float(start_time_s))
+
+    def scaling_preview(self):
+        """The planned rate of the running task (``Executor.scaling_preview``; None when not running)."""
+        return self.executor.scaling_preview()
 
     def inject_command(
         self, q: np.ndarray, dq: np.ndarray | None = None, ddq: np.ndarray | None = None

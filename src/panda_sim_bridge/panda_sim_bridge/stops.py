@@ -2,9 +2,9 @@
 (q_i, dq_i, ddq_i) to (q_i, 0, 0) in t_s, so the robot comes to rest where the stop started, on its path.
 
 The supervisor's stop message fixes the start time (t0 + t_r) and t_s. The executor plans the quintic from its
-own commanded state at that instant (``ssm_supervisor.stop_trajectory.StopTrajectory.plan`` when available,
-``ssm_supervisor.quintic.Quintic.between`` otherwise), so the command stays continuous in position, velocity
-and acceleration even if the supervisor's predicted start state differs slightly (the difference is reported).
+own commanded state at that instant (``ssm_supervisor.stop_trajectory.StopTrajectory.plan``), so the command
+stays continuous in position, velocity and acceleration even if the supervisor's predicted start state
+differs slightly (the difference is reported).
 Before it is used, the quintic is checked against Table II at the 1 kHz samples (position, velocity,
 acceleration, jerk: what the arm's libfranka-like monitor checks); if it fails - a late stop that starts from
 another state than planned, a watchdog stop at high speed - t_s is raised to t_s,wc and then by 10 % steps
@@ -19,8 +19,9 @@ import numpy as np
 
 from ssm_supervisor.quintic import Quintic
 from ssm_supervisor.robot_model import JointLimits
+from ssm_supervisor.stop_trajectory import StopTrajectory
 
-STOP_TIME_WC_S = 0.40  # worst-case stop time t_s,wc, paper Table V (Approach 3), parameters.md
+STOP_TIME_WC_S = 0.40  # worst-case stop time t_s,wc, paper Table V (Approach 3), docs/parameters.md
 SAMPLE_S = 0.001  # 1 kHz command rate
 
 
@@ -75,11 +76,6 @@ class StopRequest:
 
 def stop_quintic(q_i: np.ndarray, dq_i: np.ndarray, ddq_i: np.ndarray, stop_time_s: float) -> Quintic:
     """The stop of sec. 2.2.1 from (q_i, dq_i, ddq_i) to (q_i, 0, 0) in ``stop_time_s``."""
-    try:
-        from ssm_supervisor.stop_trajectory import StopTrajectory
-    except ImportError:  # the dynamics package part may not exist yet: same quintic, built directly
-        zero = np.zeros(7)
-        return Quintic.between((q_i, dq_i, ddq_i), (q_i, zero, zero), stop_time_s)
     return StopTrajectory.plan(q_i, dq_i, ddq_i, stop_time_s).quintic
 
 

@@ -17,7 +17,7 @@ from ssm_supervisor.robot_model import load_limits
 LIMITS = load_limits()
 DT = 0.001
 PERIOD_TICKS = 50  # supervisor at 20 Hz
-T_R = 0.05  # reaction time t_r (parameters.md)
+T_R = 0.05  # reaction time t_r (docs/parameters.md "Supervisory controller")
 T_S_WC = 0.40
 
 

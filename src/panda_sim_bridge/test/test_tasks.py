@@ -11,7 +11,11 @@ import pytest
 from panda_sim_bridge.tasks import TaskError, available_tasks, build_task, load_task
 from ssm_supervisor.quintic import Quintic
 
-REFERENCE = Path(__file__).resolve().parents[4] / "shared" / "reference" / "paper_results.json"
+# The paper's reference numbers, shipped with the study (src/ssm_bringup/ssm_bringup/data/); read as a file of
+# the repository, not imported: panda_sim_bridge does not depend on ssm_bringup.
+REFERENCE = (
+    Path(__file__).resolve().parents[2] / "ssm_bringup" / "ssm_bringup" / "data" / "paper_results.json"
+)
 
 
 @pytest.mark.parametrize("name", ["test_A", "test_B"])
@@ -28,7 +32,6 @@ def test_packaged_task_is_the_paper_task(name: str) -> None:
     assert np.abs(dq).max() < 1e-12 and np.abs(ddq).max() < 1e-12  # at rest at every waypoint
 
 
-@pytest.mark.skipif(not REFERENCE.is_file(), reason="shared reference file not present")
 @pytest.mark.parametrize("name", ["test_A", "test_B"])
 def test_task_files_match_the_reference_waypoints(name: str) -> None:
     ref = json.loads(REFERENCE.read_text())["nominal_task"]

@@ -14,7 +14,7 @@ sim:
   ros__parameters:
     task: test_A                 # robot task: paper Table III (test_A) or IV (test_B)
     mode: kinematic              # kinematic (ideal tracking) or dynamic (Pinocchio forward dynamics)
-    watchdog_timeout_s: 0.10     # two supervisor periods (DESIGN.md, Timing model)
+    watchdog_timeout_s: 0.10     # two supervisor periods (docs/design.md, "Timing model")
     missing_stop_timeout_s: 0.10 # "not clear" for this long without a stop trajectory -> stop by itself
     stop_time_wc_s: 0.40         # t_s,wc of the executor's own stops: paper Table V
     wait_for_clear: true         # the robot moves only once the supervisor has cleared it

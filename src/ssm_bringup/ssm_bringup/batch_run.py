@@ -3,7 +3,7 @@
 The same code as the nodes: ``ssm_supervisor.cycle.Supervisor`` (the supervisor node's core),
 ``panda_sim_bridge.sim_step.RobotSim`` (executor, libfranka-like checks and arm of the ``sim`` node) and
 ``human_tracker.sources.SyntheticSource`` (the tracker node's synthetic source). Time is the executor's task
-time t (tick k at t = k ms). The timing model of the nodes (DESIGN.md, "Timing model"):
+time t (tick k at t = k ms). The timing model of the nodes (docs/design.md, "Timing model"):
 
 - the arm steps at 1 kHz (``RobotSim.step``), kinematic (default) or through its dynamics;
 - the camera delivers a frame every 1/30 s (frame k captured at k / 30 s); the tracker publishes it, stamped
@@ -54,6 +54,7 @@ from fluency_logger.metrics import (
     joint_speed_max,
     load_metric_params,
     min_clearance_m,
+    true_runs,
 )
 from fluency_logger.traces import ClearanceTrace, HumanTrace, JointTrace, RunArrays, SafetyTrace, TaskTrace
 from human_tracker.participants import DEFAULT_COHORT_SEED, participant
@@ -70,9 +71,13 @@ from ssm_supervisor.keypoints import KEYPOINT_NAMES, NUM_KEYPOINTS
 from ssm_supervisor.params import SupervisorParams, from_ros_parameters, load_params, parameter_specs
 from ssm_supervisor.reference import ReferenceWindow
 from ssm_supervisor.robot_model import PandaModel
+from ssm_supervisor.speed_scaling import PathPreview
 from ssm_supervisor.stop_trajectory import StopTrajectory
 
-APPROACH_NAMES = {1: "optimal", 2: "linear_search", 3: "static"}  # paper section 2.2 (data/study.yaml)
+BODY = len(HUMAN_CAPSULE_NAMES)  # the supervisor's capsules (hands included), then the walker's surface
+
+# paper section 2.2 (data/study.yaml); 4: speed scaling (issue 14, ssm_supervisor.speed_scaling)
+APPROACH_NAMES = {1: "optimal", 2: "linear_search", 3: "static", 4: "speed_scaling"}
 PAPER_METRICS = (
     "t_s_s",
     "r_sz1_m",
@@ -242,8 +247,8 @@ def make_source(spec: RunSpec) -> SyntheticSource:
 
 # ----- recording ----------------------------------------------------------------------------------------------
 @dataclass
-class _Recorder:
-    """Growing lists of the traces; ``arrays()`` turns them into fluency_logger traces."""
+class Recorder:
+    """Growing lists of the traces; ``arrays()`` turns them into fluency_logger traces (``CellLoop`` fills it)."""
 
     capsule_names: tuple[str, ...]
     approach: str
@@ -419,8 +424,8 @@ class ClearanceProbe:
             for w in self.walkers:
                 b = w.state(t)
                 hum = human_capsules(b.keypoints_m, np.ones(b.keypoints_m.shape[:2]), self.capsule_params)
-                six = np.full((len(t), 6, 2, 3), np.nan)
-                radii = np.zeros(6)
+                six = np.full((len(t), BODY, 2, 3), np.nan)
+                radii = np.zeros(BODY)
                 for j, (pid, name) in enumerate(zip(hum.person_ids, hum.names, strict=True)):
                     k = HUMAN_CAPSULE_NAMES.index(name)
                     six[pid, k], radii[k] = hum.segments_m[j], hum.radii_m[j]
@@ -455,8 +460,8 @@ class ClearanceProbe:
             d = d[np.arange(n), :, np.arange(n), :]  # (n, 4, 23): each instant against itself
             gap = d - self.r_robot[None, :, None] - radii[None, None, :]
             gap = np.where(usable[:, None, :], gap, np.inf).min(axis=1)  # (n, 23)
-            six_out = np.minimum(six_out, gap[:, :6].min(axis=1))
-            surf_out = np.minimum(surf_out, gap[:, 6:].min(axis=1))
+            six_out = np.minimum(six_out, gap[:, :BODY].min(axis=1))
+            surf_out = np.minimum(surf_out, gap[:, BODY:].min(axis=1))
         return six_out, surf_out
 
 
@@ -476,11 +481,16 @@ class _Shared:
 _SHARED = _Shared()
 
 
+def shared_model(friction: str) -> PandaModel:
+    """The process's PandaModel with that friction model, loaded once (``_Shared``)."""
+    return _SHARED.model(friction)
+
+
 def run_one(spec: RunSpec, metric_params: MetricParams | None = None) -> RunResult:
     """Run one cell to the end of its task (or ``spec.max_time_s``, or an arm error); see the module docstring."""
     wall0 = time.perf_counter()
     params = supervisor_params(spec)
-    model = _SHARED.model(params.stop_time.friction)
+    model = shared_model(params.stop_time.friction)
     supervisor = Supervisor(params, model=model)
     try:
         task = load_task(spec.task)
@@ -489,14 +499,27 @@ def run_one(spec: RunSpec, metric_params: MetricParams | None = None) -> RunResu
     sim = RobotSim(
         task,
         mode=spec.mode,
-        executor_config=ExecutorConfig(stop_time_wc_s=params.stop_time.t_s_wc_s),
+        executor_config=ExecutorConfig(
+            stop_time_wc_s=params.stop_time.t_s_wc_s,
+            speed_override=params.approach == "speed_scaling",
+            scaling_limits=params.speed_scaling.limits,  # the executor's bounds, as the supervisor predicts
+        ),
         model=model,
     )
     source = make_source(spec)
     probe = ClearanceProbe(source, model, params, spec.clearance_period_s)
     names = tuple(getattr(model, "capsule_names", ("base", "upper_arm", "forearm", "hand")))
-    rec = _Recorder(names, params.approach, copy_joints=spec.mode != "kinematic")
-    loop = _Loop(spec, params, sim, supervisor, source, probe, rec)
+    rec = Recorder(names, params.approach, copy_joints=spec.mode != "kinematic")
+    loop = CellLoop(
+        params,
+        sim,
+        supervisor,
+        source,
+        probe,
+        rec,
+        check_period_s=spec.clearance_period_s,
+        max_time_s=spec.max_time_s,
+    )
     loop.run()
     arrays = rec.arrays(sim.dt_s, task.name)
     arrays.run_metadata = {k: str(v) for k, v in spec.as_dict().items()}
@@ -512,9 +535,11 @@ def run_one(spec: RunSpec, metric_params: MetricParams | None = None) -> RunResu
     )
     status = sim.status()
     counters = sim.executor.counters
+    paper = _paper_row(metrics)
+    paper["mean_speed_override"] = mean_speed_override(loop.speed_overrides, start, end)  # issue 14
     result = RunResult(
         spec=spec.as_dict(),
-        paper=_paper_row(metrics),
+        paper=paper,
         metrics=metrics.as_dict(),
         safety={
             "min_clearance_m": metrics.min_clearance_m,
@@ -564,16 +589,24 @@ def run_one(spec: RunSpec, metric_params: MetricParams | None = None) -> RunResu
     return result
 
 
-class _Loop:
-    """The stepping loop of one run (module docstring, timing model)."""
+class CellLoop:
+    """The stepping loop of one cell (module docstring, timing model), from the sim's current tick on.
 
-    def __init__(self, spec, params, sim, supervisor, source, probe, rec):
-        self.spec, self.params, self.sim, self.supervisor = spec, params, sim, supervisor
+    ``source``: ``frame_index_at(t)`` and ``frame(k)`` as a ``human_tracker`` skeleton source; ``probe``:
+    ``clearances(ticks, dt_s, qs) -> (clearance (n,), second clearance (n,))`` [m] at the check instants,
+    every ``check_period_s``; ``rec``: a ``Recorder``. Stops when the task is done, on an arm error or at
+    ``max_time_s`` of task time.
+    """
+
+    def __init__(
+        self, params, sim, supervisor, source, probe, rec, *, check_period_s: float, max_time_s: float
+    ):
+        self.params, self.sim, self.supervisor = params, sim, supervisor
         self.source, self.probe, self.rec = source, probe, rec
         dt = sim.dt_s
         self.period_ticks = max(int(round(params.timing.period_s / dt)), 1)
-        self.check_ticks = max(int(round(spec.clearance_period_s / dt)), 1)
-        self.max_ticks = int(round(spec.max_time_s / dt))
+        self.check_ticks = max(int(round(check_period_s / dt)), 1)
+        self.max_ticks = int(round(max_time_s / dt))
         self.last_frame: int | None = None
         self.stop_causes: dict[str, int] = {"zone": 0, "fault_strategy_fallback": 0, "fault_other": 0}
         self.stop_events: list[dict] = []
@@ -581,6 +614,7 @@ class _Loop:
         self.fault_cycles = 0
         self.fault_reasons: dict[str, int] = {}
         self.fallback_cycles = 0
+        self.speed_overrides: list[tuple[float, float]] = []  # (t0, alpha commanded) per cycle (Approach 4)
 
     def run(self) -> None:
         sim = self.sim
@@ -615,6 +649,7 @@ class _Loop:
             person_ids=ids,
             skeleton_stamp_s=None if frame is None else frame.t_s,
             reference=ReferenceWindow(window.times_s, window.q, window.dq, window.ddq),
+            path_preview=self._path_preview(),
         )
         out = self.supervisor.step(inputs, clock=CONSTANT_CLOCK)
         r = out.result
@@ -627,8 +662,21 @@ class _Loop:
             sim.push_stop(r.stop_trajectory, r.stop_start_s)
             self.published.append((t0, r.stop_trajectory))
             self._count_stop(out)
+        if self.params.approach == "speed_scaling":  # every cycle: without it the robot stops (executor)
+            sim.push_override(out.speed_override, r.stop_start_s)
+            self.speed_overrides.append((t0, float(out.speed_override)))
         sim.push_status(out.clear_to_resume, t0)
         self.rec.cycle(out)
+
+    def _path_preview(self) -> PathPreview | None:
+        """Approach 4: the executor's planned rate and the task's path (None otherwise, or not running)."""
+        if self.params.approach != "speed_scaling":
+            return None
+        schedule = self.sim.scaling_preview()
+        if schedule is None:
+            return None
+        task = self.sim.task
+        return PathPreview(schedule, lambda s: task.evaluate(s, 2))
 
     def _latest_frame(self, t0: float):
         """The latest camera frame at or before t0; every frame since the last cycle is recorded."""
@@ -677,6 +725,13 @@ class _Loop:
             rec.clear_t.extend(t * sim.dt_s for t in ticks)
             rec.clear_m.extend(six.tolist())
             rec.surface_m.extend(surface.tolist())
+
+
+def mean_speed_override(overrides: list[tuple[float, float]], start_s: float, end_s: float) -> float:
+    """Mean of the override alpha commanded by the cycles in [start, end] of the task (issue 14's extra
+    metric); 1.0 (the nominal rate) for Approaches 1-3, which command none."""
+    values = [a for t, a in overrides if start_s <= t <= end_s]
+    return float(np.mean(values)) if values else 1.0
 
 
 def _paper_row(metrics) -> dict[str, float]:
@@ -729,14 +784,7 @@ def contact_events(
     speed = np.where(idx >= 0, joint_speed_max(arrays.joints)[np.maximum(idx, 0)], 0.0)
     hit = (gap < 0.0) & (speed > speed_rad_s) & (t >= start_s) & (t <= end_s)
     events = []
-    i = 0
-    while i < len(t):
-        if not hit[i]:
-            i += 1
-            continue
-        j = i
-        while j + 1 < len(t) and hit[j + 1]:
-            j += 1
+    for i, j in true_runs(hit):
         task_i = int(np.searchsorted(arrays.task.t_s, t[i], side="right")) - 1
         before = [e for e in stops if e["t0_s"] <= t[i]]
         events.append(
@@ -749,7 +797,6 @@ def contact_events(
                 "last_stop_request": before[-1] if before else None,
             }
         )
-        i = j + 1
     return events
 
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 TESTS = {"A": ("test_A", "test_A"), "B": ("test_B", "test_B")}  # test -> (robot task, human path)
-APPROACHES = ("optimal", "linear_search", "static")
+APPROACHES = ("optimal", "linear_search", "static", "speed_scaling")  # speed_scaling: Approach 4 (issue 14)
 SOLVERS = ("exact", "ipopt")
 HUMANS = ("synthetic", "none", "recorded", "replay")
 CELL_FILE = "cell.yaml"
@@ -131,6 +131,8 @@ def cell_nodes(options: CellOptions) -> list[NodeSpec]:
         **sim_time,
     }
     sim = {"task": task, "mode": options.mode, "rate": float(options.rate)}
+    if options.approach == "speed_scaling":  # the robot follows /ssm/speed_override (and stops without it)
+        sim["speed_override"] = True
     if options.sim_time:  # no step past a cycle's start before its status, nor far ahead of the skeletons
         sim.update(lockstep_period_s=supervisor_period_s(options), lockstep_skeletons=True,
                    lockstep_recorders=["recorder"])  # fmt: skip

@@ -10,7 +10,12 @@ from __future__ import annotations
 from pathlib import Path
 
 PACKAGE = "ssm_bringup"
-APPROACH_FILES = {"optimal": "optimal.yaml", "linear_search": "linear_search.yaml", "static": "static.yaml"}
+APPROACH_FILES = {
+    "optimal": "optimal.yaml",
+    "linear_search": "linear_search.yaml",
+    "static": "static.yaml",
+    "speed_scaling": "speed_scaling.yaml",
+}
 
 
 class ConfigError(FileNotFoundError):

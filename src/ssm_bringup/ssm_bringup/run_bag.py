@@ -26,6 +26,7 @@ from mcap_ros2._dynamic import serialize_dynamic
 
 from fluency_logger.bag_writer import BagWriter
 from fluency_logger.message_definitions import load_definition
+from fluency_logger.ros_time import ns_to_stamp
 from fluency_logger.traces import RunArrays
 from ssm_supervisor import topics
 from ssm_supervisor.keypoints import KEYPOINT_NAMES
@@ -49,18 +50,12 @@ def _ns(t_s: float) -> int:
     return int(round((float(t_s) + STAMP_OFFSET_S) * 1e9))
 
 
-def _stamp(t_s: float) -> dict:
-    ns = _ns(t_s)
-    return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
-
-
 def _header(t_s: float, frame: str = "") -> dict:
-    return {"stamp": _stamp(t_s), "frame_id": frame}
+    return {"stamp": ns_to_stamp(_ns(t_s)), "frame_id": frame}
 
 
 def _duration(t_s: float) -> dict:
-    ns = int(round(t_s * 1e9))
-    return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
+    return ns_to_stamp(round(t_s * 1e9))
 
 
 def _encoders() -> dict:

@@ -1,30 +1,43 @@
 """``ssm-study``: the paper's 27-participant study re-run in simulation, compared with its Tables V and VI.
 
     ssm-study --participants 27 --out build/study [--tests A B] [--jobs N] [--bags]
+              [--backend local|ray] [--address auto|ray://HOST:10001] [--resume]
               [--task-file [A=]my_task.yaml] [--path-file my_floor.yaml --path [A=]my_path]
               [--params-dir my_config/] [--set stop_time.safety_factor=0.9] [--paper-results file.json]
 
-Plans every run (``study_plan``), runs them in parallel over processes (``batch_run.run_one``, one run per
-task, longest expected first), prints a progress line (runs done/total, ETA, stops so far, contacts), then
-writes ``<out>/results.json`` (``study_results``), ``<out>/report.md`` and the box plots (``study_report``).
-Exit status 0 when the study ran (whether or not it reproduces the paper), 2 on bad options.
+Plans every run (``study_plan``), runs them on ``batch_runner.run_batch`` (``batch_run.run_one``, one run
+per task, longest expected first; local processes or Ray), appends each finished run to ``<out>/runs.jsonl``
+at once (``--resume`` continues a killed study from it), prints a progress line (runs done/total, ETA, stops
+so far, contacts), then writes ``<out>/results.json`` (``study_results``), ``<out>/report.md`` and the box
+plots (``study_report``). Exit status 0 when the study ran (whether or not it reproduces the paper), 1 when
+some runs failed (each in results.json's ``failed_runs``) or the backend was lost (resumable), 2 on bad
+options, 130 on Ctrl-C (resumable).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import multiprocessing
-import os
 import sys
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import yaml
 
 from panda_sim_bridge.tasks import load_task
 from ssm_bringup.batch_run import APPROACH_NAMES, RunError, RunResult, RunSpec, run_one
+from ssm_bringup.batch_runner import (
+    BACKENDS,
+    RESULTS_FILE,
+    BatchInterrupted,
+    Record,
+    available_cores,
+    clock_text,
+    run_batch,
+)
+from ssm_bringup.batch_runner import Progress as BatchProgress
 from ssm_bringup.study_plan import (
     PlanOptions,
     StudyDesign,
@@ -35,62 +48,60 @@ from ssm_bringup.study_plan import (
     plan_runs,
 )
 from ssm_bringup.study_results import aggregate, json_safe, load_paper_results, run_results_from_json
+from ssm_supervisor.params import PAPER_CHECK
 
 # Expected sim time per approach relative to the nominal task, to start the longest runs first (load
 # balancing only; a guess from the paper's T-TIME: Approach 3 about three times the nominal time).
 _EXPECTED_LENGTH = {1: 1.2, 2: 1.4, 3: 3.0}
+INTERRUPTED_EXIT = 130  # Ctrl-C: the shells' 128 + SIGINT
 
 
-def available_cores() -> int:
-    """CPUs this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:
-        return os.cpu_count() or 1
+@dataclass(frozen=True)
+class Backend:
+    """Where and how the runs go (``batch_runner.run_batch`` options)."""
+
+    name: str = "local"
+    address: str | None = None
+    results_path: str | Path | None = None
+    resume: bool = False
 
 
-def _work(spec: RunSpec) -> RunResult:
-    return run_one(spec)
+def expected_length(spec: RunSpec) -> float:
+    """Relative expected length of a run (``_EXPECTED_LENGTH``), to start the longest first."""
+    return _EXPECTED_LENGTH.get(spec.approach, 1.0)
 
 
 def run_specs(
-    specs: Sequence[RunSpec], jobs: int, progress: Callable[[int, int, RunResult, float], None] | None = None
-) -> tuple[list[RunResult], float]:
-    """Run every spec (in ``jobs`` processes, or in this one for jobs <= 1); results in ``specs`` order and
-    the wall time [s]."""
-    order = sorted(range(len(specs)), key=lambda i: -_EXPECTED_LENGTH.get(specs[i].approach, 1.0))
-    results: list[RunResult | None] = [None] * len(specs)
+    specs: Sequence[RunSpec],
+    jobs: int,
+    progress: Callable[[BatchProgress], None] | None = None,
+    backend: Backend = Backend(),
+) -> tuple[list[RunResult], list[Record], float]:
+    """Run every spec (``batch_runner.run_batch``: in ``jobs`` processes, this one for jobs <= 1, or Ray);
+    the results of the runs that finished in ``specs`` order, the failed runs' records and the wall time [s]."""
     start = time.perf_counter()
-    if jobs <= 1:
-        for done, i in enumerate(order, start=1):
-            results[i] = run_one(specs[i])
-            if progress:
-                progress(done, len(specs), results[i], time.perf_counter() - start)
-    else:
-        ctx = multiprocessing.get_context("forkserver" if sys.platform.startswith("linux") else "spawn")
-        with ctx.Pool(processes=jobs) as pool:
-            ordered = [specs[i] for i in order]
-            for done, result in enumerate(pool.imap_unordered(_work, ordered, chunksize=1), start=1):
-                results[_index_of(specs, result)] = result
-                if progress:
-                    progress(done, len(specs), result, time.perf_counter() - start)
-    return [r for r in results if r is not None], time.perf_counter() - start
-
-
-def _index_of(specs: Sequence[RunSpec], result: RunResult) -> int:
-    key = (result.spec["test"], result.spec["approach"], result.spec["participant"])
-    for i, s in enumerate(specs):
-        if (s.test, s.approach, s.participant) == key:
-            return i
-    raise RunError(f"result of an unknown run {key}")
+    records = run_batch(
+        run_one,
+        specs,
+        backend=backend.name,
+        address=backend.address,
+        jobs=jobs,
+        results_path=backend.results_path,
+        resume=backend.resume,
+        priority=expected_length,
+        progress=progress,
+    )
+    runs = run_results_from_json([r.result for r in records if r.ok])
+    return runs, [r for r in records if not r.ok], time.perf_counter() - start
 
 
 class Progress:
-    """One status line on stderr: runs done/total, elapsed, ETA, stops and contacts so far."""
+    """One status line on stderr: runs done/total, elapsed, ETA, stops and contacts so far (and failed runs);
+    called by ``run_batch`` after every finished run (``batch_runner.Progress``)."""
 
     def __init__(self, stream=sys.stderr, enabled: bool = True, specs: Sequence[RunSpec] = (), jobs: int = 1):
         self.stream, self.enabled = stream, enabled
-        self.stops = self.contacts = 0
+        self.stops = self.contacts = self.failed = 0
         self.sim_s = 0.0
         self.jobs = max(int(jobs), 1)
         self.pending = [(s.test, s.approach) for s in specs]
@@ -108,33 +119,33 @@ class Progress:
         )
         return left / self.jobs if self.pending else 0.0
 
-    def __call__(self, done: int, total: int, result: RunResult, elapsed_s: float) -> None:
-        self.stops += int(result.counts["stops_engaged"])
-        self.contacts += int(result.safety["contacts"])
-        self.sim_s += float(result.sim_time_s)
-        key = (result.spec["test"], result.spec["approach"])
-        self.walls.setdefault(key, []).append(float(result.timing["wall_s"]))
+    def __call__(self, event: BatchProgress) -> None:
+        done, total, elapsed_s, spec = event.done, event.total, event.elapsed_s, event.record.spec
+        key = (spec["test"], spec["approach"])
         if key in self.pending:
             self.pending.remove(key)
+        result = event.record.result
+        if result is None:
+            self.failed += 1
+        else:
+            self.stops += int(result["counts"]["stops_engaged"])
+            self.contacts += int(result["safety"]["contacts"])
+            self.sim_s += float(result["sim_time_s"])
+            self.walls.setdefault(key, []).append(float(result["timing"]["wall_s"]))
         if not self.enabled:
             return
         eta = self.eta_s(done, total, elapsed_s)
+        last = "FAILED" if result is None else f"T-TIME {result['paper']['T_TIME_s']:.1f} s"
         line = (
-            f"\r[ssm-study] {done}/{total} runs | {_clock(elapsed_s)} elapsed | ETA {_clock(eta)} | "
-            f"stops {self.stops} | contacts {self.contacts} | last: {result.spec['test']}"
-            f"/A{result.spec['approach']}/P{result.spec['participant']:02d} T-TIME {result.paper['T_TIME_s']:.1f} s"
+            f"\r[ssm-study] {done}/{total} runs | {clock_text(elapsed_s)} elapsed | ETA {clock_text(eta)} | "
+            f"stops {self.stops} | contacts {self.contacts}"
+            + (f" | failed {self.failed}" if self.failed else "")
+            + f" | last: {spec['test']}/A{spec['approach']}/P{spec['participant']:02d} {last}"
         )
         self.stream.write(line.ljust(110))
         if done == total:
             self.stream.write("\n")
         self.stream.flush()
-
-
-def _clock(seconds: float) -> str:
-    if seconds != seconds:  # NaN
-        return "--:--"
-    m, s = divmod(int(round(seconds)), 60)
-    return f"{m}:{s:02d}"
 
 
 def parse_overrides(items: Sequence[str]) -> tuple[tuple[str, object], ...]:
@@ -169,7 +180,30 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--approaches", nargs="+", type=int, default=None, help="approaches (default: each test's)"
     )
-    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: available cores)")
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        help="worker processes (local), or the CPUs of a local Ray instance (default: available cores)",
+    )
+    p.add_argument(
+        "--backend",
+        choices=BACKENDS,
+        default="local",
+        help="local: a process pool on this machine (default); ray: Ray tasks (README, 'Scaling out')",
+    )
+    p.add_argument(
+        "--address",
+        default=None,
+        help="with --backend ray: an existing cluster ('auto', 'ray://HOST:10001'); default: start a "
+        "local Ray instance with --jobs CPUs",
+    )
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help=f"continue a stopped study: keep the runs recorded in <out>/{RESULTS_FILE} and run the rest "
+        "(without it, that file is started anew)",
+    )
     p.add_argument(
         "--task-file",
         action="append",
@@ -196,7 +230,19 @@ def build_parser() -> argparse.ArgumentParser:
         help="override a supervisor parameter for every approach, e.g. zones.xi_m=0.1",
     )
     p.add_argument("--mode", choices=("kinematic", "dynamic"), default=None, help="simulated arm")
-    p.add_argument("--camera", action="store_true", default=None, help="skeletons through the camera model")
+    p.add_argument(
+        "--camera",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="skeletons through the camera model (default: the design's, on); --no-camera: true keypoints",
+    )
+    p.add_argument(
+        "--check",
+        choices=("safe", "paper"),
+        default="safe",
+        help="safe: the project's check (zones until the next cycle, hands, tracking; default); paper: the "
+        "paper's (ssm_supervisor.params.PAPER_CHECK), for the reproduction and the fluency cost",
+    )
     p.add_argument("--max-time", type=float, default=None, help="time limit per run [s] (default 300)")
     p.add_argument("--bags", action="store_true", help="write one bag per run to <out>/bags/")
     p.add_argument("--design", default=None, help="study design YAML (default: ssm_bringup data/study.yaml)")
@@ -223,7 +269,8 @@ def options_from_args(args: argparse.Namespace, design: StudyDesign) -> PlanOpti
         path_file=args.path_file,
         path_names=per_test_values(args.path_name, design),
         params_dir=args.params_dir,
-        overrides=parse_overrides(args.overrides),
+        overrides=(tuple(PAPER_CHECK.items()) if args.check == "paper" else ())
+        + parse_overrides(args.overrides),
         mode=args.mode,
         camera=args.camera,
         max_time_s=args.max_time,
@@ -241,17 +288,23 @@ def run_study(
     report: bool = True,
     quiet: bool = False,
     command: str = "",
+    backend: Backend | None = None,
 ) -> dict:
-    """Plan, run, aggregate and write the study; returns the results dict (as written to results.json)."""
+    """Plan, run, aggregate and write the study; returns the results dict (as written to results.json).
+    ``backend``: where the runs go (default: local processes, the results file ``<out>/runs.jsonl``)."""
     specs = plan_runs(design, options)
     paper = load_paper_results(paper_results)
-    jobs = max(1, min(int(jobs or available_cores()), len(specs)))
-    progress = Progress(enabled=not quiet, specs=specs, jobs=jobs)
-    runs, wall_s = run_specs(specs, jobs, progress)
     tests = {t: tuple(options.approaches or design.tests[t].approaches) for t in options.tests}
-    results = aggregate(runs, tests, paper)
+    design_dict = _design_dict(design, options, tests)  # before any run: checks the task and path files
+    jobs = max(1, min(int(jobs or available_cores()), len(specs)))
+    backend = backend or Backend()
+    if backend.results_path is None:
+        backend = replace(backend, results_path=out / RESULTS_FILE)
+    progress = Progress(enabled=not quiet, specs=specs, jobs=jobs)
+    runs, failed, wall_s = run_specs(specs, jobs, progress, backend)
+    static = next((s.parameters for s in specs if s.approach == 3), None)
+    results = aggregate(runs, tests, paper, static) if runs else {}  # no statistics of no run
     sim_s = sum(r.sim_time_s for r in runs)
-    design_dict = _design_dict(design, options, tests)
     design_dict["parameters"] = {
         str(a): dict(next(s.parameters for s in specs if s.approach == a))
         for a in sorted({s.approach for s in specs})
@@ -267,13 +320,16 @@ def run_study(
             "jobs": jobs,
             "sim_s": sim_s,
             "sim_to_wall": sim_s / wall_s if wall_s > 0 else None,
+            "backend": backend.name,
         },
         "runs": [r.as_dict() for r in runs],
     }
+    if failed:
+        results["failed_runs"] = [{"spec": r.spec, "error": r.error} for r in failed]
     results = json_safe(results)
     out.mkdir(parents=True, exist_ok=True)
     (out / "results.json").write_text(json.dumps(results, indent=1) + "\n", encoding="utf-8")
-    if report:
+    if report and runs:
         from ssm_bringup.study_report import write_report
 
         write_report(results, paper, out, options=options)
@@ -334,7 +390,8 @@ def report_from_results(results_path: Path, out: Path, paper_results: str | None
             d.setdefault(
                 "path_min_distance_to_base_m", path_min_distance_to_base_m(d["path"], d.get("path_file"))
             )
-        results.update(json_safe(aggregate(runs, tests, paper)))
+        static = results["design"].get("parameters", {}).get("3")
+        results.update(json_safe(aggregate(runs, tests, paper, static)))
         out.mkdir(parents=True, exist_ok=True)
         (out / "results.json").write_text(json.dumps(results, indent=1) + "\n", encoding="utf-8")
         path = write_report(results, paper, out)
@@ -345,8 +402,18 @@ def report_from_results(results_path: Path, out: Path, paper_results: str | None
     return 0
 
 
+def check_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
+    """Refuse option combinations argparse cannot (exit 2 with the usage)."""
+    if args.jobs is not None and args.jobs < 1:
+        parser.error(f"--jobs must be >= 1, got {args.jobs}")
+    if args.address and args.backend != "ray":
+        parser.error("--address needs --backend ray")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    check_args(args, parser)
     if args.from_results:
         return report_from_results(Path(args.from_results), Path(args.out), args.paper_results)
     try:
@@ -363,24 +430,50 @@ def main(argv: Sequence[str] | None = None) -> int:
             report=not args.no_report,
             quiet=args.quiet,
             command=command,
+            backend=Backend(args.backend, args.address, resume=args.resume),
         )
+    except BatchInterrupted as exc:
+        print(
+            f"ssm-study: error: {exc}; the finished runs are in {Path(args.out) / RESULTS_FILE}: "
+            "run the same command with --resume to continue",
+            file=sys.stderr,
+        )
+        return 1
+    except KeyboardInterrupt:
+        print(
+            f"\nssm-study: interrupted; the finished runs are in {Path(args.out) / RESULTS_FILE}: "
+            "run the same command with --resume to continue",
+            file=sys.stderr,
+        )
+        return INTERRUPTED_EXIT
     except (StudyPlanError, RunError, ValueError) as exc:
         print(f"ssm-study: error: {exc}", file=sys.stderr)
         return 2
     t = results["timing"]
-    print(
-        f"ssm-study: {t['runs']} runs in {t['wall_s']:.0f} s on {t['jobs']} processes "
-        f"(simulated {t['sim_s']:.0f} s, {t['sim_to_wall']:.1f}x real time)"
+    where = (
+        f"{t['jobs']} processes" if t["backend"] == "local" else f"Ray ({args.address or 'local instance'})"
     )
     print(
-        f"ssm-study: wrote {out / 'results.json'}" + ("" if args.no_report else f" and {out / 'report.md'}")
+        f"ssm-study: {t['runs']} runs in {t['wall_s']:.0f} s on {where} "
+        f"(simulated {t['sim_s']:.0f} s, {(t['sim_to_wall'] or 0.0):.1f}x real time)"
     )
-    targets = results["targets"]
+    print(
+        f"ssm-study: wrote {out / 'results.json'}"
+        + ("" if args.no_report or not results["runs"] else f" and {out / 'report.md'}")
+    )
+    targets = results.get("targets", {"ordering": {}, "approach3_exact_ok": None, "zero_contacts": None})
     print(
         f"ssm-study: orderings reproduced: {sum(targets['ordering'].values())}/{len(targets['ordering'])}; "
         f"Approach 3 exact: {targets['approach3_exact_ok']}; zero contacts: {targets['zero_contacts']}"
     )
-    return 0
+    failed = results.get("failed_runs", [])
+    for f in failed:
+        print(
+            f"ssm-study: FAILED {f['spec']['test']}/A{f['spec']['approach']}/P{f['spec']['participant']:02d}:"
+            f" {f['error'].strip().splitlines()[-1]}",
+            file=sys.stderr,
+        )
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

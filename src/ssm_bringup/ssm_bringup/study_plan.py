@@ -140,15 +140,22 @@ def plan_runs(design: StudyDesign, options: PlanOptions) -> list[RunSpec]:
     if options.approaches is not None and any(a not in APPROACH_NAMES for a in options.approaches):
         raise StudyPlanError(f"approaches must be among {sorted(APPROACH_NAMES)}, got {options.approaches}")
     run = design.run
+    camera = bool(run.get("camera", False) if options.camera is None else options.camera)
+    # camera runs: xi includes the sensor's position uncertainty Z_d (an explicit --set zones.xi_m wins)
+    sensing = (
+        (("zones.xi_m", float(run["camera_position_uncertainty_m"])),)
+        if camera and "camera_position_uncertainty_m" in run
+        else ()
+    )
     base = RunSpec(
         test="",
         approach=1,
         participant=0,
         cohort_seed=design.cohort_seed,
         path_file=options.path_file,
-        overrides=tuple(options.overrides),
+        overrides=sensing + tuple(options.overrides),
         mode=str(options.mode or run.get("mode", "kinematic")),
-        camera=bool(run.get("camera", False) if options.camera is None else options.camera),
+        camera=camera,
         max_time_s=float(options.max_time_s or run.get("max_time_s", 300.0)),
         clearance_period_s=float(run.get("clearance_period_s", 0.01)),
     )

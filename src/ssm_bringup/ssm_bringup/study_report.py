@@ -21,7 +21,7 @@ from human_tracker.paths import load_floor_plan
 from panda_sim_bridge.executor import ExecutorConfig
 from panda_sim_bridge.tasks import load_task
 from ssm_bringup.batch_run import APPROACH_NAMES, C_ACT_WS_OF_HUMAN, PAPER_METRICS
-from ssm_bringup.study_results import TABLE_METRICS
+from ssm_bringup.study_results import MEAN_OVERRIDE, TABLE_METRICS
 
 LABELS = {
     "t_s_s": "t_s [s]",
@@ -34,6 +34,7 @@ LABELS = {
     "C_ACT_WS_pct": "C-ACT-WS [%] (share of T-TIME)",
     C_ACT_WS_OF_HUMAN: "C-ACT-WS [%] (share of human-in-WS time)",
     "R_STOPS_n": "R-STOPS [no.]",
+    MEAN_OVERRIDE: "mean speed override alpha (issue 14; 1 = nominal rate)",
 }
 DIGITS = {"t_s_s": 3, "r_sz1_m": 3, "r_sz2_m": 3, "r_sz3_m": 3, "r_sz4_m": 3}
 FIGURE_NAMES = {"A": "fig5_test_A.png", "B": "fig6_test_B.png"}
@@ -542,6 +543,45 @@ CHOICES = [
 ]
 
 
+# Issue 14's targets for Approach 4 against Approach 1: (metric, required relative change, wording)
+APPROACH4_TARGETS = (
+    ("T_TIME_s", -10.0, "at least 10 % below A1"),
+    ("R_STOPS_n", -50.0, "at least 50 % below A1"),
+    ("C_ACT_WS_pct", 0.0, "above A1"),
+)
+
+
+def approach4_section(results: dict) -> list[str]:
+    """Approach 4 (speed scaling) against Approach 1, simulated and as the paper published it (issue 14)."""
+    lines = [
+        "| Test | metric | A1 paper | A1 sim | A4 sim | A4 vs A1 sim | target | met |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for name, t in results["tests"].items():
+        approaches = t["statistics"]["approaches"]
+        if 1 not in approaches or 4 not in approaches:
+            continue
+        st, comp = t["statistics"]["metrics"], t["comparison"]
+        for metric, change, wording in APPROACH4_TARGETS + ((MEAN_OVERRIDE, None, ""),):
+            a1, a4 = st[metric]["approaches"]["1"]["mean"], st[metric]["approaches"]["4"]["mean"]
+            paper_cell = comp.get(metric, {}).get("approaches", {}).get("1")
+            rel = 100.0 * (a4 - a1) / abs(a1) if a1 else math.nan
+            met = "" if change is None else _yes(rel < change if change < 0 else rel > change)
+            lines.append(
+                f"| {name} | {LABELS[metric]} | {_f(paper_cell['paper_mean'], metric) if paper_cell else ''} | "
+                f"{_f(a1, metric)} | {_f(a4, metric)} | {_f(rel, digits=0)} % | {wording} | {met} |"
+            )
+        safety = t["safety"].get("4")
+        if safety is not None:
+            lines.append(
+                f"| {name} | contacts (runs) | | | {safety['contacts']} ({safety['runs_with_contacts']}) | | 0 | "
+                f"{_yes(safety['contacts'] == 0)} |"
+            )
+    if len(lines) == 2:
+        return ["Approach 4 was not run."]
+    return lines
+
+
 def write_report(results: dict, paper: dict, out: Path, options=None) -> Path:
     """Write ``report.md`` and the box plots into ``out``; returns the report's path."""
     out.mkdir(parents=True, exist_ok=True)
@@ -582,6 +622,14 @@ def write_report(results: dict, paper: dict, out: Path, options=None) -> Path:
             *safety_table(test),
             "",
         ]
+    lines += [
+        "## Approach 4 (speed scaling) against Approach 1",
+        "",
+        "Issue 14: slow down instead of stopping. The paper has no Approach 4; its Approach 1 is the reference.",
+        "",
+        *approach4_section(results),
+        "",
+    ]
     lines += ["## Contacts", "", *contacts_section(results), ""]
     lines += ["## Large differences and why", "", *large_differences(results), ""]
     lines += [

@@ -31,12 +31,14 @@ import numpy as np
 
 from fluency_logger.statistics import PAPER_PAIRS_TEST_A, compare, describe, shapiro_wilk
 from ssm_bringup.batch_run import C_ACT_WS_OF_HUMAN, PAPER_METRICS, RunResult
+from ssm_supervisor.params import from_ros_parameters
+from ssm_supervisor.zones import size_zones
 
 PAPER_RESULTS_FILE = Path(__file__).parent / "data" / "paper_results.json"
-SCHEMA = "ssm_study_results/1"
 # Rows of the study's tables: the paper's, plus C-ACT-WS as a share of the human's time in the workspace
 # (compared with the same published C-ACT-WS; README "Study" explains the two readings).
-TABLE_METRICS = PAPER_METRICS + (C_ACT_WS_OF_HUMAN,)
+MEAN_OVERRIDE = "mean_speed_override"  # issue 14's extra row: the mean override alpha (1 for Approaches 1-3)
+TABLE_METRICS = PAPER_METRICS + (C_ACT_WS_OF_HUMAN, MEAN_OVERRIDE)
 PAPER_KEY = {C_ACT_WS_OF_HUMAN: "C_ACT_WS_pct"}
 ORDERING_TARGETS = tuple(m for m in PAPER_METRICS if m != "R_STOPS_n")  # orderings the study targets
 EXACT_TOLERANCE = 1e-9
@@ -68,8 +70,12 @@ def json_safe(value):
 
 
 def pairs_of(approaches: Sequence[int]) -> tuple[tuple[int, int], ...]:
-    """The paper's column order: (1-3), (2-3), (1-2) for Test A; (1-2) for Test B; else every pair."""
+    """The paper's column order: (1-3), (2-3), (1-2) for Test A; (1-2) for Test B; else every pair; with
+    Approach 4 (issue 14) the pairs of the others, then (1-4), (2-4), (3-4)."""
     a = tuple(sorted(approaches))
+    if 4 in a and len(a) > 1:
+        rest = tuple(x for x in a if x != 4)
+        return (pairs_of(rest) if len(rest) > 1 else ()) + tuple((x, 4) for x in rest)
     if a == (1, 2, 3):
         return PAPER_PAIRS_TEST_A
     return tuple((a[i], a[j]) for i in range(len(a)) for j in range(i + 1, len(a)))
@@ -252,7 +258,18 @@ def _mean(values) -> float:
     return float(x.mean()) if x.size else math.nan
 
 
-def targets(tests: Mapping[str, dict]) -> dict:
+def static_radius_m(parameters: Mapping | None) -> float:
+    """Approach 3's r_sz for a flat parameter set (the static zones of ``ssm_supervisor.zones``): 1.745 m
+    with the paper's check, 1.925 m with zones valid until the next cycle; 1.745 m without parameters."""
+    if not parameters:
+        return 1.745
+    p = from_ros_parameters(dict(parameters))
+    t_wc = p.stop_time.t_s_wc_s
+    zones = size_zones("static", p.zones, p.capsules.robot_radius_m, p.lead_time_s, t_wc, t_wc, None)
+    return float(zones.capsule_radius_m.max())
+
+
+def targets(tests: Mapping[str, dict], approach3_radius_m: float = 1.745) -> dict:
     """The study's targets (issue): orderings, Approach 3's exact values, zero contacts."""
     ordering, censored = {}, []
     for name, t in tests.items():
@@ -270,7 +287,11 @@ def targets(tests: Mapping[str, dict]) -> dict:
             exact[f"{name}:t_s_s"] = {"mean": ts["mean"], "std": ts["std"], "ok": _exactly(ts, 0.40)}
             for k in range(1, 5):
                 r = m[f"r_sz{k}_m"]["approaches"]["3"]
-                exact[f"{name}:r_sz{k}_m"] = {"mean": r["mean"], "std": r["std"], "ok": _exactly(r, 1.745)}
+                exact[f"{name}:r_sz{k}_m"] = {
+                    "mean": r["mean"],
+                    "std": r["std"],
+                    "ok": _exactly(r, approach3_radius_m),
+                }
     contacts = {f"{name}:{a}": s["contacts"] for name, t in tests.items() for a, s in t["safety"].items()}
     return {
         "ordering": ordering,
@@ -297,8 +318,14 @@ def run_results_from_json(runs: Sequence[Mapping]) -> list[RunResult]:
     return [RunResult(**{k: v for k, v in r.items() if k in fields}) for r in runs]
 
 
-def aggregate(runs: Sequence[RunResult], tests: Mapping[str, Sequence[int]], paper: dict | None) -> dict:
-    """Statistics, safety and the comparison with the paper for every test (``tests``: name -> approaches)."""
+def aggregate(
+    runs: Sequence[RunResult],
+    tests: Mapping[str, Sequence[int]],
+    paper: dict | None,
+    static_parameters: Mapping | None = None,
+) -> dict:
+    """Statistics, safety and the comparison with the paper for every test (``tests``: name -> approaches);
+    ``static_parameters``: Approach 3's flat parameters (its exact r_sz target, ``static_radius_m``)."""
     out = {}
     for name, approaches in tests.items():
         stats = test_statistics(runs, name, approaches)
@@ -312,4 +339,4 @@ def aggregate(runs: Sequence[RunResult], tests: Mapping[str, Sequence[int]], pap
             "safety": safety_summary(runs, name, approaches),
             "comparison": compare_with_paper(stats, paper_test, limited),
         }
-    return {"tests": out, "targets": targets(out)}
+    return {"tests": out, "targets": targets(out, static_radius_m(static_parameters))}

@@ -22,6 +22,7 @@ from ssm_bringup.batch_run import (
     run_one,
     supervisor_params,
 )
+from ssm_supervisor.params import PAPER_CHECK
 
 
 @pytest.fixture(scope="module")
@@ -50,11 +51,17 @@ def test_run_completes_without_contacts(runs, approach):
     assert r.safety["min_clearance_moving_m"] >= 0.0
 
 
-def test_approach_3_has_the_static_zones_exactly(runs):
+def test_approach_3_has_the_static_zones_exactly(runs, task_a):
+    """Zones valid until the next cycle: r_v + v_h (T + t_r + t_s,wc) + v_r (T + t_r + t_s,wc) = 1.925 m;
+    the paper's check gives Table I's 1.745 m."""
     r = runs[3].paper
     assert r["t_s_s"] == 0.40
     for k in range(1, 5):
-        assert r[f"r_sz{k}_m"] == pytest.approx(1.745, abs=1e-12)
+        assert r[f"r_sz{k}_m"] == pytest.approx(1.925, abs=1e-12)
+    spec = RunSpec(test="A", approach=3, participant=0, task=task_a, overrides=tuple(PAPER_CHECK.items()))
+    paper = run_one(spec).paper
+    for k in range(1, 5):
+        assert paper[f"r_sz{k}_m"] == pytest.approx(1.745, abs=1e-12)
 
 
 def test_dynamic_zones_are_smaller_than_static(runs):
@@ -84,7 +91,7 @@ def test_overrides_and_bad_specs():
     with pytest.raises(RunError, match="unknown supervisor parameter"):
         apply_overrides(supervisor_params(RunSpec(test="A", approach=1, participant=0)), {"zones.nope": 1.0})
     with pytest.raises(RunError, match="approach"):
-        run_one(RunSpec(test="A", approach=4, participant=0))
+        run_one(RunSpec(test="A", approach=5, participant=0))  # 1-4 exist (4: speed_scaling)
     with pytest.raises(RunError):
         run_one(RunSpec(test="A", approach=1, participant=0, task="no_such_task"))
     assert math.isfinite(RunSpec(test="A", approach=1, participant=0).max_time_s)

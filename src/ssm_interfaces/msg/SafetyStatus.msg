@@ -39,3 +39,4 @@ float64 reaction_ms                  # skeleton stamp -> stop published (NaN whe
 bool reaction_budget_exceeded        # reaction_ms > t_r * 1000
 string binding_limit                 # which limit fixes t_s, e.g. "torque joint 2"
 string reason                        # why the state is what it is (human-readable)
+float64 speed_override               # alpha commanded from t0 + t_r (Approach 4, issue 14; 1 = nominal rate)

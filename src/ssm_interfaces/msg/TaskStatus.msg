@@ -20,3 +20,5 @@ uint32 late_stops                    # stops that arrived after their start time
 float64 tracking_error_rad           # max |q_commanded - q_measured| over joints, last period
 bool done
 string error                         # reason of the error state ("velocity limit joint 3: ..."), else ""
+float64 speed_override               # path-time rate alpha commanded now (issue 14; 1 = nominal rate)
+string override_note                 # why the latest override was clamped (NaN -> 0: stop; outside [0, 1]), else ""

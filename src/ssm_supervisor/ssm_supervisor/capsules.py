@@ -2,21 +2,36 @@
 
 A capsule is a segment [a, b] plus a radius r: the set of points closer than r to the segment. The paper
 encloses each robot part in a capsule of radius r_v and six human body parts in capsules built from the
-tracked skeleton keypoints (COCO-18 order of ``ssm_supervisor.keypoints``):
+tracked skeleton keypoints (COCO-18 order of ``ssm_supervisor.keypoints``); this project adds the hands:
 
-=================  =====================================  ============  ===============
+=================  =====================================  ============  =============================
 capsule            end points                             radius [m]    max length [m]
-=================  =====================================  ============  ===============
-head               mid-ears -> neck                       0.16          0.21
-trunk              neck -> mid-hip                        0.15          0.535
-left/right         shoulder -> elbow                      0.05          0.355
+=================  =====================================  ============  =============================
+head               mid-ears -> neck                       0.16          0.118 H_max + noise
+trunk              neck -> mid-hip                        0.15          0.288 H_max + noise
+left/right         shoulder -> elbow                      0.05          0.186 H_max + noise
 upper arm
-left/right         elbow -> wrist                         0.06          0.305
+left/right         elbow -> wrist                         0.06          0.146 H_max + noise
 forearm
-=================  =====================================  ============  ===============
+left/right hand    wrist -> wrist + 0.108 H u             0.05          (derived, not checked)
+=================  =====================================  ============  =============================
 
-Radii and length limits: reference parameters.md (authors' lab code, radius mapping of its 2024 revision);
+Radii of the six: reference docs/parameters.md (authors' lab code, radius mapping of its 2024 revision);
 they are parameters (``capsules.*`` of the supervisor's parameter file), not constants of this module.
+
+Hands (a choice of this project for safety; ``capsules.hands: false`` gives the paper's six): the paper's
+capsules end at the wrists, so a hand reaching over the table is in no capsule. Each hand is a capsule on
+the forearm's line beyond the wrist, u = (wrist - elbow) / |wrist - elbow|, of length 0.108 H (hand length
+over stature, Drillis and Contini 1966, as tabulated in Winter, Biomechanics and Motor Control of Human
+Movement, 4th ed., 2009, Fig. 4.1), H the person's stature estimated from their arm segments
+(``stature_estimate_m``), radius ``capsules.hand_radius_m``.
+
+Segment length limits (sanity checks against tracking errors) come from the same table for the tallest
+adult body, ``capsules.stature_max_m`` (2.00 m, about the 99th percentile of adult men; 1.45 m, the 1st
+percentile of adult women, is ``stature_min_m``), plus ``capsules.length_noise_m`` for the keypoint error of
+both end points: SEGMENT_RATIO x H_max + noise. The head segment runs from the ears (about eye height,
+0.936 H) to the mid-shoulder neck point (0.818 H): 0.118 H; the trunk from the neck to the hip joints
+(0.530 H): 0.288 H.
 
 Derived points, with their fall-backs (a fall-back point stays within the head/trunk radius of the point
 it replaces on an adult body):
@@ -26,8 +41,10 @@ it replaces on an adult body):
 
 A keypoint is missing when its confidence is below ``min_confidence`` or when its confidence or position is
 not finite. A capsule is dropped, with the reason, when one of its end points is missing or when it is longer
-than its sanity limit (a tracking error). A skeleton is *unknown* (unsafe: the supervisor treats it as a
-fault) when the trunk is dropped (if ``require_trunk``) or fewer than ``min_valid_capsules`` remain.
+than its sanity limit (a tracking error); a hand is dropped with its forearm. A skeleton is *unknown*
+(unsafe: the supervisor treats it as a fault) when the trunk is dropped (if ``require_trunk``) or fewer than
+``min_valid_capsules`` of the six body capsules remain. With per-person tracking (``person_tracking``) a
+dropped part is held from where it was last seen instead, so no part silently leaves the check.
 """
 
 from __future__ import annotations
@@ -46,8 +63,24 @@ HUMAN_CAPSULE_NAMES: tuple[str, ...] = (
     "right_upper_arm",
     "left_forearm",
     "right_forearm",
+    "left_hand",
+    "right_hand",
 )
-"""Order of the six human capsules of one person."""
+"""Order of the human capsules of one person: the paper's six, then the hands (``capsules.hands``)."""
+BODY_CAPSULES = 6  # the paper's six capsules come first
+HAND_OF_FOREARM = {4: 6, 5: 7}  # forearm capsule index -> hand capsule index
+ARM_SPEED_CAPSULES = frozenset(HUMAN_CAPSULE_NAMES[2:])  # approach at the arm speed (zones.v_h_arm_m_s)
+
+# Segment length / stature, Drillis and Contini (1966) via Winter (2009), Fig. 4.1 (module docstring):
+# head (ears to mid-shoulders), trunk (mid-shoulders to hip joints), upper arm, forearm, hand.
+SEGMENT_RATIO: dict[str, float] = {
+    "head": 0.936 - 0.818,
+    "trunk": 0.818 - 0.530,
+    "upper_arm": 0.186,
+    "forearm": 0.146,
+    "hand": 0.108,
+}
+SHOULDER_HALF_WIDTH_RATIO = 0.259 / 2.0  # shoulder width 0.259 H (same table): neck to shoulder joint
 
 _K = KEYPOINT_INDEX
 # Point groups whose mean gives each end point, in order of preference (module docstring).
@@ -111,23 +144,64 @@ class CapsuleParams:
     trunk_radius_m: float
     upper_arm_radius_m: float
     forearm_radius_m: float
-    head_max_length_m: float
-    trunk_max_length_m: float
-    upper_arm_max_length_m: float
-    forearm_max_length_m: float
+    hand_radius_m: float
+    hands: bool  # add the two hand capsules (module docstring); False: the paper's six
+    stature_min_m: float  # 1st percentile adult stature: the smallest body the limits are made for
+    stature_max_m: float  # 99th percentile adult stature: the sanity limits are made for it
+    length_noise_m: float  # keypoint error allowance on a segment length (both end points)
     min_confidence: float
     min_valid_capsules: int
     require_trunk: bool
 
+    @property
+    def count(self) -> int:
+        """Capsules per person: 8 with hands, else 6."""
+        return len(HUMAN_CAPSULE_NAMES) if self.hands else BODY_CAPSULES
+
     def radii_m(self) -> np.ndarray:
-        """Radius per capsule, order of HUMAN_CAPSULE_NAMES, shape (6,)."""
-        up, fo = self.upper_arm_radius_m, self.forearm_radius_m
-        return np.array([self.head_radius_m, self.trunk_radius_m, up, up, fo, fo], dtype=float)
+        """Radius per capsule, order of HUMAN_CAPSULE_NAMES, shape (8,) (hands last)."""
+        up, fo, ha = self.upper_arm_radius_m, self.forearm_radius_m, self.hand_radius_m
+        return np.array([self.head_radius_m, self.trunk_radius_m, up, up, fo, fo, ha, ha], dtype=float)
 
     def max_lengths_m(self) -> np.ndarray:
-        """Sanity length limit per capsule, order of HUMAN_CAPSULE_NAMES, shape (6,)."""
-        up, fo = self.upper_arm_max_length_m, self.forearm_max_length_m
-        return np.array([self.head_max_length_m, self.trunk_max_length_m, up, up, fo, fo], dtype=float)
+        """Sanity length limit of the six body capsules, SEGMENT_RATIO x H_max + noise, shape (6,)."""
+        r = SEGMENT_RATIO
+        ratios = np.array([r["head"], r["trunk"], r["upper_arm"], r["upper_arm"], r["forearm"], r["forearm"]])
+        return ratios * self.stature_max_m + self.length_noise_m
+
+    def reach_m(self) -> np.ndarray:
+        """Farthest a point of each capsule can be from the neck point, for the tallest body (8,) [m].
+
+        Head: its segment; trunk: its segment; arm parts: half the shoulder width plus the segments out to
+        that part's far end (a part the tracker has not seen lies within this sphere around the neck).
+        """
+        r, H = SEGMENT_RATIO, self.stature_max_m
+        upper = SHOULDER_HALF_WIDTH_RATIO + r["upper_arm"]
+        fore = upper + r["forearm"]
+        hand = fore + r["hand"]
+        ratios = np.array([r["head"], r["trunk"], upper, upper, fore, fore, hand, hand])
+        return ratios * H + self.length_noise_m
+
+    def neck_offset_m(self) -> np.ndarray:
+        """Farthest the neck point can be from the upper end of each capsule (8,) [m]: 0 for the trunk (whose
+        upper end it is), the head's length for the head (its lower end is the neck: 0 there, see
+        ``NECK_ANCHORS``), half the shoulder width from a shoulder, plus the upper arm from an elbow, plus the
+        forearm from a wrist."""
+        r, H = SEGMENT_RATIO, self.stature_max_m
+        sh = SHOULDER_HALF_WIDTH_RATIO
+        ratios = np.array(
+            [r["head"], 0.0, sh, sh, sh + r["upper_arm"], sh + r["upper_arm"]]
+            + [sh + r["upper_arm"] + r["forearm"]] * 2
+        )
+        return ratios * H + np.where(ratios > 0.0, self.length_noise_m, 0.0)
+
+    def elbow_reach_m(self) -> np.ndarray:
+        """Farthest a point of each capsule can be from its arm's elbow (8,) [m]; NaN for head, trunk and the
+        upper arms (which the elbow ends)."""
+        r, H = SEGMENT_RATIO, self.stature_max_m
+        fore, hand = r["forearm"], r["forearm"] + r["hand"]
+        ratios = np.array([np.nan, np.nan, np.nan, np.nan, fore, fore, hand, hand])
+        return ratios * H + self.length_noise_m
 
 
 @dataclass(frozen=True)
@@ -146,6 +220,8 @@ class HumanCapsules:
     ``segments_m`` (m, 2, 3) end points [m], ``radii_m`` (m,), ``names`` (m,) capsule names,
     ``person_ids`` (m,) int. Valid capsules of unknown skeletons are included (they are still checked).
     ``unknown`` holds (person_id, reason) of every skeleton with too few valid capsules (unsafe).
+    ``seen_s`` (m,): stamp of the frame each capsule was seen in (None: all in the current frame); held
+    capsules of the tracker (``person_tracking``) carry older stamps, and the check grows them by their age.
     """
 
     segments_m: np.ndarray
@@ -155,6 +231,7 @@ class HumanCapsules:
     dropped: tuple[DroppedCapsule, ...]
     unknown: tuple[tuple[int, str], ...]
     people: int  # skeletons with enough valid capsules
+    seen_s: np.ndarray | None = None
 
     @property
     def count(self) -> int:
@@ -165,6 +242,40 @@ class HumanCapsules:
 def empty_human_capsules() -> HumanCapsules:
     """No people in view."""
     return HumanCapsules(np.zeros((0, 2, 3)), np.zeros(0), (), np.zeros(0, dtype=np.int64), (), (), 0)
+
+
+def stature_estimate_m(segments_m: np.ndarray, valid: np.ndarray, params: CapsuleParams) -> np.ndarray:
+    """Stature H [m] of each person (n,) from the arm segments (n, >= 6, 2, 3) valid in ``valid`` (n, >= 6).
+
+    H = max over the valid upper arms and forearms of length / SEGMENT_RATIO (the longest estimate: the
+    hand is then never short), clipped to [stature_min_m, stature_max_m]; H_max without a valid arm.
+    """
+    length = np.linalg.norm(segments_m[:, 2:6, 1] - segments_m[:, 2:6, 0], axis=2)
+    r = SEGMENT_RATIO
+    ratio = np.array([r["upper_arm"], r["upper_arm"], r["forearm"], r["forearm"]])
+    est = np.where(valid[:, 2:6], np.nan_to_num(length / ratio, nan=0.0), 0.0).max(axis=1)
+    est = np.where(valid[:, 2:6].any(axis=1), est, params.stature_max_m)
+    return np.clip(est, params.stature_min_m, params.stature_max_m)
+
+
+def _with_hands(ends: np.ndarray, valid: np.ndarray, params: CapsuleParams) -> tuple[np.ndarray, np.ndarray]:
+    """Segments (n, 8, 2, 3) and validity (n, 8): the six plus a hand beyond each valid forearm."""
+    n = ends.shape[0]
+    out = np.full((n, len(HUMAN_CAPSULE_NAMES), 2, 3), np.nan)
+    out[:, :BODY_CAPSULES] = ends
+    ok = np.zeros((n, len(HUMAN_CAPSULE_NAMES)), dtype=bool)
+    ok[:, :BODY_CAPSULES] = valid
+    hand_m = SEGMENT_RATIO["hand"] * stature_estimate_m(ends, valid, params)  # (n,)
+    for fore, hand in HAND_OF_FOREARM.items():
+        elbow, wrist = ends[:, fore, 0], ends[:, fore, 1]
+        d = wrist - elbow
+        norm = np.linalg.norm(d, axis=1, keepdims=True)
+        good = valid[:, fore] & (norm[:, 0] > 0.0)
+        unit = np.divide(d, norm, out=np.zeros_like(d), where=norm > 0.0)
+        out[:, hand, 0] = wrist
+        out[:, hand, 1] = wrist + unit * hand_m[:, None]
+        ok[:, hand] = good
+    return out, ok
 
 
 def reorder_keypoints(
@@ -249,13 +360,29 @@ def _missing_reason(capsule: int, end_ok: np.ndarray, kp_ok: np.ndarray, conf: n
     return "missing keypoint: " + ", ".join(parts)
 
 
-def human_capsules(
+@dataclass(frozen=True)
+class BodyParts:
+    """Every capsule of n skeletons, valid or not: the per-person form of ``HumanCapsules``.
+
+    ``segments_m`` (n, P, 2, 3) (NaN where an end point is missing), ``valid`` (n, P), ``person_ids`` (n,),
+    P = ``CapsuleParams.count`` in HUMAN_CAPSULE_NAMES order; ``dropped`` and ``unknown`` as in
+    ``HumanCapsules``.
+    """
+
+    segments_m: np.ndarray
+    valid: np.ndarray
+    person_ids: np.ndarray
+    dropped: tuple[DroppedCapsule, ...]
+    unknown: tuple[tuple[int, str], ...]
+
+
+def body_parts(
     keypoints_m: np.ndarray,
     confidence: np.ndarray,
     params: CapsuleParams,
     person_ids: np.ndarray | Sequence[int] | None = None,
-) -> HumanCapsules:
-    """The valid capsules of n skeletons at once (see the module docstring for the rules).
+) -> BodyParts:
+    """All capsules of n skeletons at once with their validity (see the module docstring for the rules).
 
     ``keypoints_m`` (n, 18, 3) or (18, 3) [m] in the robot base frame, ``confidence`` (n, 18) or (18,),
     ``person_ids`` (n,) (default 0..n-1). Raises SkeletonError on malformed arrays; missing or non-finite
@@ -263,7 +390,7 @@ def human_capsules(
     """
     kp, conf, ids = _as_batch(keypoints_m, confidence, person_ids)
     if kp.shape[0] == 0:
-        return empty_human_capsules()
+        return BodyParts(np.zeros((0, params.count, 2, 3)), np.zeros((0, params.count), bool), ids, (), ())
     with np.errstate(invalid="ignore"):
         kp_ok = np.isfinite(conf) & (conf >= params.min_confidence) & np.isfinite(kp).all(axis=2)
     ends, ends_ok = _end_points(kp, kp_ok)
@@ -280,15 +407,32 @@ def human_capsules(
             reason = _missing_reason(int(c), ends_ok[p, c], kp_ok[p], conf[p])
         dropped.append(DroppedCapsule(int(ids[p]), HUMAN_CAPSULE_NAMES[c], reason))
     unknown = _unknown_people(valid, ids, params)
-    pi, ci = np.nonzero(valid)
+    if params.hands:
+        ends, valid = _with_hands(ends, valid, params)
+    return BodyParts(ends, valid, ids, tuple(dropped), unknown)
+
+
+def human_capsules(
+    keypoints_m: np.ndarray,
+    confidence: np.ndarray,
+    params: CapsuleParams,
+    person_ids: np.ndarray | Sequence[int] | None = None,
+) -> HumanCapsules:
+    """The valid capsules of n skeletons at once (``body_parts``, flattened to the valid ones)."""
+    return valid_capsules(body_parts(keypoints_m, confidence, params, person_ids), params)
+
+
+def valid_capsules(parts: BodyParts, params: CapsuleParams) -> HumanCapsules:
+    """The valid capsules of ``parts``, all in the current frame."""
+    pi, ci = np.nonzero(parts.valid)
     return HumanCapsules(
-        segments_m=ends[pi, ci],
+        segments_m=parts.segments_m[pi, ci],
         radii_m=params.radii_m()[ci],
         names=tuple(HUMAN_CAPSULE_NAMES[c] for c in ci),
-        person_ids=ids[pi],
-        dropped=tuple(dropped),
-        unknown=unknown,
-        people=kp.shape[0] - len(unknown),
+        person_ids=parts.person_ids[pi],
+        dropped=parts.dropped,
+        unknown=parts.unknown,
+        people=parts.valid.shape[0] - len(parts.unknown),
     )
 
 

@@ -1,24 +1,29 @@
-"""The supervisory cycle (DESIGN.md, "Timing model" and "The supervisory cycle") as one pure function.
+"""The supervisory cycle (docs/design.md, "Timing model" and "The supervisory cycle") as one pure function.
 
 ``supervise`` runs one cycle at time t0:
 
 1. check the latest joint state (present, finite, within Table II, not older than
    ``timing.joint_state_max_age_s``) and the latest skeletons (present, not older than
-   ``timing.skeleton_timeout_cycles`` cycles, well formed, enough valid capsules per person);
+   ``timing.skeleton_timeout_cycles`` cycles, well formed); the people of the frame continue their tracks
+   (``person_tracking``: parts not seen are held or bounded by their reach; a person with neither trunk nor
+   head seen within the hold time is unknown, a fault);
 2. predict the robot state at t0 + t_r on the executor's reference window (quintic Hermite interpolation);
    without a usable reference (missing, too old, not covering t0 + t_r), from the measured state at constant
    velocity with zero acceleration (flag ``prediction == "measured"``);
 3. plan the candidate stop from that state with the stop-time strategy (paper section 2.2), starting at
-   t0 + t_r;
+   t0 + t_r; with zones valid until the next cycle, also the stop the next cycle would plan, from the
+   reference state at t0 + T + t_r (``zones`` docstring);
 4. robot capsules at the measured configuration, closest points of all robot x human capsule pairs;
-5. size the zones (Table I; Approach 1 per pair with the pair's direction);
-6. decide: ``fault`` when an input is unsafe or the strategy failed or fell back (stop with t_s,wc and the
-   reason), else ``stop`` when a pair violates its zone (distance < r_sz + r_h), else ``clear``.
+5. size the zones (Table I over the lead time L = t_r, or T + t_r; Approach 1 per pair with the pair's
+   direction) and the human allowances (arm speed, the age of each capsule);
+6. decide: ``fault`` when an input is unsafe or the strategy failed or fell back (stop with the strategy's
+   feasible stop, else t_s,wc, and the reason), else ``stop`` when a pair violates its zone
+   (distance < r_sz + r_h + allowance), else ``clear``.
 
 Nothing raises out of ``supervise``: any exception becomes a fault result. ``Supervisor`` (mutable holder)
 and ``advance`` (pure) add what persists between cycles: the previous t_s, the resume hysteresis
-(``resume_gate``), and the stop count; the node and the in-process study share them, so both run the exact
-same logic (the node only converts messages).
+(``resume_gate``), the person tracks and the stop count; the node and the in-process study share them, so
+both run the exact same logic (the node only converts messages).
 """
 
 from __future__ import annotations
@@ -29,14 +34,29 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ssm_supervisor.capsules import HumanCapsules, empty_human_capsules, human_capsules
+from ssm_supervisor.capsules import (
+    HUMAN_CAPSULE_NAMES,
+    HumanCapsules,
+    body_parts,
+    empty_human_capsules,
+    valid_capsules,
+)
 from ssm_supervisor.distances import closest_points
 from ssm_supervisor.keypoints import NUM_KEYPOINTS
 from ssm_supervisor.params import SupervisorParams
+from ssm_supervisor.person_tracking import PeopleTracks, update_tracks
 from ssm_supervisor.reference import ReferenceWindow
 from ssm_supervisor.resume_gate import ResumeGate
 from ssm_supervisor.stop_trajectory import InvalidStateError, StopTrajectory, validate_state
-from ssm_supervisor.zones import Zones, human_allowance_m, size_zones, stop_kinematics
+from ssm_supervisor.zones import (
+    Zones,
+    capsule_speed_m_s,
+    endpoint_speed,
+    human_allowance_m,
+    lead_motion_m,
+    size_zones,
+    stop_kinematics,
+)
 
 DECISION_CLEAR = "clear"
 DECISION_STOP = "stop"
@@ -71,6 +91,7 @@ class CycleInputs:
     skeleton_stamp_s: float | None
     reference: ReferenceWindow | None = None
     skeleton_error: str = ""
+    path_preview: object | None = None  # Approach 4: the executor's planned rate and path (speed_scaling.py)
 
 
 @dataclass(frozen=True)
@@ -132,6 +153,9 @@ class CycleResult:
     joint_state_age_s: float  # t0 - joint state stamp (NaN: none)
     solve_time_s: float
     cycle_time_s: float
+    tracks: PeopleTracks = PeopleTracks()  # the person tracker's state after this cycle
+    zone_stop_time_s: float = float("nan")  # t_s' the zones were sized with (the next cycle's stop)
+    speed_override: float = 1.0  # alpha commanded from t0 + t_r (Approach 4, speed_scaling.py; else 1)
 
     @property
     def reason(self) -> str:
@@ -154,18 +178,21 @@ def supervise(
     strategy,
     prev_stop_time_s: float,
     clock: Callable[[], float] = time.perf_counter,
+    tracks: PeopleTracks | None = None,
 ) -> CycleResult:
     """One supervisory cycle (module docstring). Never raises: an exception becomes a fault result.
 
     ``model`` a PandaModel (``limits``, ``capsule_points``, ``capsule_points_and_velocities``);
     ``strategy`` a StopTimeStrategy (``solve(q_i, dq_i, ddq_i, prev_stop_time_s)``); ``clock`` the timer of
-    the cycle's own duration (wall clock by default).
+    the cycle's own duration (wall clock by default); ``tracks`` the person tracker's state after the
+    previous cycle (``person_tracking``; None: nobody tracked yet).
     """
     start = clock()
+    tracks = tracks if tracks is not None else PeopleTracks()
     try:
-        return _Cycle(inputs, params, model, strategy, float(prev_stop_time_s), clock, start).run()
+        return _Cycle(inputs, params, model, strategy, float(prev_stop_time_s), clock, start, tracks).run()
     except Exception as exc:
-        return _crash_result(inputs, params, model, exc, clock() - start)
+        return replace(_crash_result(inputs, params, model, exc, clock() - start), tracks=tracks)
 
 
 @dataclass
@@ -179,6 +206,7 @@ class _Cycle:
     prev_stop_time_s: float
     clock: Callable[[], float]
     start: float
+    tracks: PeopleTracks
     faults: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
 
@@ -188,16 +216,19 @@ class _Cycle:
         if not np.isfinite(t0):
             raise CycleInputError(f"cycle time is not finite: {t0}")
         t_r, t_wc = p.timing.reaction_time_s, p.stop_time.t_s_wc_s
+        lead = p.lead_time_s
         q_meas, dq_meas, js_age = self._joint_state(t0)
         humans, sk_age = self._humans(t0)
         predicted, prediction = self._predict(t0 + t_r, q_meas, dq_meas)
         trajectory, stop_result, solve_time = self._plan(predicted, t_wc)
+        sizing, lead_motion, sizing_solve = self._sizing_stop(t0, lead, trajectory, q_meas, dq_meas)
         robot_q = q_meas if q_meas is not None else (predicted[0] if predicted is not None else None)
         r_v = np.asarray(p.capsules.robot_radius_m, dtype=float)
         segments = self.model.capsule_points(robot_q) if robot_q is not None else np.full((4, 2, 3), np.nan)
         pairs = closest_points(segments, humans.segments_m) if robot_q is not None else None
-        zones = self._zones(trajectory, pairs, r_v)
-        allowance = human_allowance_m(p.zones, humans.names, t_r, zones.stop_time_s, sk_age)
+        zones = self._zones(sizing, pairs, r_v, lead, lead_motion)
+        ages = t0 - humans.seen_s if humans.seen_s is not None else sk_age
+        allowance = human_allowance_m(p.zones, humans.names, lead, zones.stop_time_s, ages)
         check = _check_pairs(pairs, zones, humans, r_v, allowance)
         decision = self._decide(check, humans)
         elapsed = self.clock() - self.start
@@ -206,7 +237,7 @@ class _Cycle:
                 f"cycle overran its budget: {elapsed * 1e3:.1f} ms > {p.timing.cycle_budget_s * 1e3:.1f} ms"
             )
             decision = DECISION_FAULT
-        if decision == DECISION_FAULT and predicted is not None and trajectory.stop_time_s != t_wc:
+        if decision == DECISION_FAULT and predicted is not None and not self._fault_stop_ok(stop_result):
             trajectory = StopTrajectory.plan(*predicted, t_wc)
         names = tuple(getattr(self.model, "capsule_names", DEFAULT_ROBOT_CAPSULES))
         closest = _closest(check, pairs, humans, names)
@@ -244,8 +275,10 @@ class _Cycle:
             people=humans.people,
             skeleton_age_s=sk_age,
             joint_state_age_s=js_age,
-            solve_time_s=solve_time,
+            solve_time_s=solve_time + sizing_solve,
             cycle_time_s=self.clock() - self.start,
+            tracks=self.tracks,
+            zone_stop_time_s=zones.stop_time_s,
         )
 
     # ----- inputs ---------------------------------------------------------------------------------------
@@ -289,33 +322,51 @@ class _Cycle:
             )
         elif age < -timing.period_s:
             self.faults.append(f"skeleton stamped {-age * 1e3:.1f} ms in the future (clock mismatch)")
+        capsules = self.params.capsules
         try:
             if np.size(inp.keypoints_m) == 0 and np.size(inp.person_ids) == 0:
-                return empty_human_capsules(), age
-            humans = human_capsules(inp.keypoints_m, inp.confidence, self.params.capsules, inp.person_ids)
+                parts = body_parts(np.zeros((0, NUM_KEYPOINTS, 3)), np.zeros((0, NUM_KEYPOINTS)), capsules)
+            else:
+                parts = body_parts(inp.keypoints_m, inp.confidence, capsules, inp.person_ids)
         except (TypeError, ValueError) as exc:
             self.faults.append(f"malformed skeleton: {exc}")
             return empty_human_capsules(), age
-        self.faults.extend(f"unknown skeleton: {reason}" for _, reason in humans.unknown)
-        if humans.dropped:
-            self.notes.append(f"{len(humans.dropped)} human capsule(s) dropped")
-        return humans, age
+        if parts.dropped:
+            self.notes.append(f"{len(parts.dropped)} human capsule(s) dropped")
+        if not self.params.tracking.enabled:
+            humans = valid_capsules(parts, capsules)
+            self.faults.extend(f"unknown skeleton: {reason}" for _, reason in humans.unknown)
+            return humans, age
+        speed = capsule_speed_m_s(self.params.zones, HUMAN_CAPSULE_NAMES[: capsules.count])
+        tracked = update_tracks(
+            self.tracks, parts, float(inp.skeleton_stamp_s), t0, capsules, self.params.tracking, speed
+        )
+        self.tracks = tracked.tracks
+        self.faults.extend(tracked.faults)
+        self.notes.extend(tracked.notes)
+        return tracked.humans, age
+
+    def _usable_reference(self, t0: float, t_end: float) -> tuple[ReferenceWindow | None, str]:
+        """The reference window if it is fresh and covers [t0, t_end], else None and why not."""
+        ref, timing = self.inputs.reference, self.params.timing
+        if ref is None:
+            return None, "no reference"
+        ref_age = t0 - ref.start_s
+        if ref_age > timing.reference_max_age_s:
+            return None, f"reference {ref_age * 1e3:.0f} ms old"
+        if not ref.covers(t_end):
+            return None, f"reference [{ref.start_s:.3f}, {ref.end_s:.3f}] s misses {t_end:.3f} s"
+        return ref, ""
 
     def _predict(self, t_start: float, q, dq) -> tuple[tuple | None, str]:
         """State at t0 + t_r: on the reference if usable, else from the measured state (constant velocity)."""
-        ref, timing = self.inputs.reference, self.params.timing
-        why = "no reference"
+        t0 = t_start - self.params.timing.reaction_time_s
+        ref, why = self._usable_reference(t0, t_start)
         if ref is not None:
-            ref_age = t_start - timing.reaction_time_s - ref.start_s
-            if ref_age > timing.reference_max_age_s:
-                why = f"reference {ref_age * 1e3:.0f} ms old"
-            elif not ref.covers(t_start):
-                why = f"reference [{ref.start_s:.3f}, {ref.end_s:.3f}] s misses t0 + t_r = {t_start:.3f} s"
-            else:
-                state = ref.state_at(t_start)
-                if self._valid_prediction(state, "reference"):
-                    return state, "reference"
-                return None, "none"
+            state = ref.state_at(t_start)
+            if self._valid_prediction(state, "reference"):
+                return state, "reference"
+            return None, "none"
         if q is None:
             self.faults.append(f"no robot state to plan a stop from ({why}, no valid joint state)")
             return None, "none"
@@ -339,7 +390,7 @@ class _Cycle:
         """(trajectory, strategy result, solve time): the strategy's stop, or t_s,wc on a fault."""
         if predicted is None:
             return None, None, 0.0
-        if self.faults:  # unsafe inputs: the worst-case stop, no optimisation
+        if self.faults and not self.params.stop_time.plan_fault_stops:  # the paper: t_s,wc, no optimisation
             return StopTrajectory.plan(*predicted, t_wc), None, 0.0
         try:
             res = self.strategy.solve(*predicted, self.prev_stop_time_s)
@@ -352,7 +403,50 @@ class _Cycle:
             self.notes.append(f"stop trajectory not feasible ({res.binding}): {res.reason}")
         return res.trajectory, res, float(res.solve_time_s)
 
-    def _zones(self, trajectory, pairs, r_v: np.ndarray) -> Zones:
+    def _fault_stop_ok(self, stop_result) -> bool:
+        """Whether a fault may use the strategy's stop (``stop_time.plan_fault_stops``: a feasible stop that
+        is no fallback, planned from a valid state); else the fault stop has t_s,wc (the paper)."""
+        return bool(
+            self.params.stop_time.plan_fault_stops
+            and stop_result is not None
+            and stop_result.feasible
+            and not stop_result.fallback
+        )
+
+    def _sizing_stop(self, t0: float, lead: float, trajectory, q, dq):
+        """(stop, lead motion (k,) or None, solve time) the zones are sized with (``zones`` docstring).
+
+        Table I (lead = t_r): this cycle's stop, S_r from its start speed. Zones valid until the next cycle
+        (lead = T + t_r): the stop the next cycle would plan, from the reference state at t0 + lead, and the
+        distance the capsules move along the reference over [t0, t0 + lead] (from the measured state at
+        constant velocity without a usable reference).
+        """
+        p = self.params
+        if not p.zones.valid_until_next_cycle or trajectory is None or self.faults:
+            return trajectory, None, 0.0
+        ref, _ = self._usable_reference(t0, t0 + lead)
+        nodes = p.zones.quadrature_nodes
+        if ref is not None:
+            state = ref.state_at(t0 + lead)
+            motion = (
+                lead_motion_m(self.model, ref.state_at, t0, lead, nodes) if p.approach == "optimal" else None
+            )
+        elif q is not None:
+            dt = t0 + lead - float(self.inputs.joint_state_stamp_s)
+            state = (q + dq * dt, dq.copy(), np.zeros_like(q))
+            motion = endpoint_speed(self.model.capsule_points_and_velocities(q, dq)[1]) * lead
+        else:
+            return trajectory, None, 0.0
+        if p.approach == "static":
+            return StopTrajectory.plan(*state, p.stop_time.t_s_wc_s), None, 0.0
+        try:
+            res = self.strategy.solve(*state, self.prev_stop_time_s)
+        except InvalidStateError as exc:  # beyond Table II at t0 + lead: the next cycle would fault
+            self.notes.append(f"next cycle's stop not planned ({exc}): zones sized with this cycle's stop")
+            return trajectory, motion, 0.0
+        return res.trajectory, motion, float(res.solve_time_s)
+
+    def _zones(self, trajectory, pairs, r_v: np.ndarray, lead: float, lead_motion) -> Zones:
         """Table I for the configured approach (the static zones when no stop could be planned)."""
         p = self.params
         approach = p.approach
@@ -364,7 +458,7 @@ class _Cycle:
         t_s = trajectory.stop_time_s if trajectory is not None else p.stop_time.t_s_wc_s
         directions = pairs.directions() if pairs is not None else None
         return size_zones(
-            approach, p.zones, r_v, p.timing.reaction_time_s, t_s, p.stop_time.t_s_wc_s, kin, directions
+            approach, p.zones, r_v, lead, t_s, p.stop_time.t_s_wc_s, kin, directions, lead_motion
         )
 
     def _decide(self, check: _PairCheck, humans: HumanCapsules) -> str:
@@ -514,6 +608,7 @@ class SupervisorState:
     stop_sent: bool = False
     stops_requested: int = 0
     stop_zone_radius_m: tuple[float, ...] | None = None  # r_sz per robot capsule when the stop was engaged
+    tracks: PeopleTracks = PeopleTracks()  # the person tracker (``person_tracking``)
 
     @classmethod
     def initial(cls, params: SupervisorParams) -> SupervisorState:
@@ -534,6 +629,7 @@ class StepOutput:
     stops_requested: int
     held_for_s: float  # how long the check has passed without interruption
     hold_reason: str = ""  # why a passing check does not clear the robot yet ("" otherwise)
+    speed_override: float = 1.0  # /ssm/speed_override (Approach 4; 1 = the nominal rate)
 
 
 def advance(state: SupervisorState, result: CycleResult, dq_rad_s) -> StepOutput:
@@ -585,6 +681,7 @@ def advance(state: SupervisorState, result: CycleResult, dq_rad_s) -> StepOutput
         stop_sent=stop_sent,
         stops_requested=state.stops_requested + int(publish),
         stop_zone_radius_m=stop_zone,
+        tracks=result.tracks,
     )
     return StepOutput(
         result=result,
@@ -596,6 +693,7 @@ def advance(state: SupervisorState, result: CycleResult, dq_rad_s) -> StepOutput
         stops_requested=new_state.stops_requested,
         held_for_s=gate.held_for_s(result.t0_s),
         hold_reason=hold_reason,
+        speed_override=result.speed_override,
     )
 
 
@@ -635,10 +733,23 @@ class Supervisor:
             else make_strategy(params.strategy_name, self.model, params.stop_time)
         )
         self.state = SupervisorState.initial(params)
+        self.scaler = None  # Approach 4: the speed override's search and hysteresis (speed_scaling.py)
+        if params.approach == "speed_scaling":
+            from ssm_supervisor.speed_scaling import SpeedScaler
+
+            self.scaler = SpeedScaler(params)
 
     def step(self, inputs: CycleInputs, clock: Callable[[], float] = time.perf_counter) -> StepOutput:
         """Run one cycle at ``inputs.t0_s`` and advance the state."""
-        result = supervise(inputs, self.params, self.model, self.strategy, self.state.prev_stop_time_s, clock)
+        state = self.state
+        if self.scaler is not None:  # Approach 4: Approach 1's check on candidate overrides
+            result = self.scaler.supervise(
+                inputs, self.model, self.strategy, state.prev_stop_time_s, clock, state.tracks
+            )
+        else:
+            result = supervise(
+                inputs, self.params, self.model, self.strategy, state.prev_stop_time_s, clock, state.tracks
+            )
         out = advance(self.state, result, inputs.dq_rad_s)
         self.state = out.state
         return out

@@ -157,11 +157,6 @@ def exact_kinematic_extrema(q_i, dq_i, ddq_i, T, limits: JointLimits) -> tuple[n
     return np.take_along_axis(ratio, arg[None], 0)[0], np.take_along_axis(cand, arg[None], 0)[0]
 
 
-def exact_kinematic_ratios(q_i, dq_i, ddq_i, T, limits: JointLimits) -> np.ndarray:
-    """Ratios (4, ..., 7) of the true extrema over [0, T] (see ``exact_kinematic_extrema``)."""
-    return exact_kinematic_extrema(q_i, dq_i, ddq_i, T, limits)[0]
-
-
 # ---------------------------------------------------------------------------------------------------------
 # Sampled kinematic constraints as quadratics in T
 # ---------------------------------------------------------------------------------------------------------

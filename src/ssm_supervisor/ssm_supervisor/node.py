@@ -29,26 +29,38 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import CallbackGroup
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from ssm_interfaces.msg import SafetyStatus, Skeletons
-from std_msgs.msg import ColorRGBA
+from std_msgs.msg import ColorRGBA, Float64
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray
 
+from fluency_logger import ros_time
+from fluency_logger.cdr import stamp_ns
+from fluency_logger.ros_time import stamp_to_s
 from ssm_supervisor import topics
 from ssm_supervisor.capsule_markers import capsule_cylinder
 from ssm_supervisor.capsules import SkeletonError, reorder_keypoints
 from ssm_supervisor.cycle import CycleInputs, CycleResult, StepOutput, Supervisor, no_people
+from ssm_supervisor.input_checks import (
+    InputLimits,
+    frame_error,
+    joint_state_error,
+    reference_error,
+    skeletons_error,
+    undecodable_error,
+)
 from ssm_supervisor.params import NODE_NAME, ParameterError, from_ros_parameters, parameter_specs
 from ssm_supervisor.reference import ReferenceWindow, ReferenceWindowError
 from ssm_supervisor.robot_model import JOINT_NAMES
-from ssm_supervisor.serialized import header_stamp_ns
 
 STOP_SAMPLE_PERIOD_S = 0.005  # stop trajectory points every 5 ms (exact reconstruction: quintic)
 WARN_THROTTLE_S = 2.0
 MAX_PENDING = 8  # converted samples kept per input between two cycles
+INPUT_QUEUE_DEPTH = 4  # keep-last depth of the inputs: the cycle uses the newest before t0
+MAX_TAKEN = 2 * INPUT_QUEUE_DEPTH  # taken per input and cycle: the queue and as many again (a flood waits)
 SAME_INSTANT_S = 1e-6  # stamps this close to t0 are of t0 (float seconds: 1200000000 ns * 1e-9 > 1.2)
 LOCKSTEP_POLL_S = 0.0002  # sim time: poll period of the wait for an awaited skeleton frame (wall)
 LOCKSTEP_PARAMETERS = (  # sim time only (use_sim_time); the cell passes the robot's (cell.yaml)
@@ -58,6 +70,16 @@ LOCKSTEP_PARAMETERS = (  # sim time only (use_sim_time); the cell passes the rob
         "sim time: wait for a skeleton stamped at or after t0 - this [s]; 0 = off",
     ),
     ("lockstep_timeout_s", 1.0, "sim time: longest wall-clock wait for that skeleton [s]"),
+)
+INPUT_LIMIT_PARAMETERS = (  # the largest input converted (input_checks.InputLimits); larger: an input fault
+    # 16: the people bench/supervisor.py sizes the distance computation for (p99 <= 0.2 ms)
+    ("max_skeleton_people", 16, "people per Skeletons message; more: malformed skeleton"),
+    # 32: the 18 COCO keypoints (keypoints.py) with room for a body model with a few more
+    ("max_skeleton_keypoints", 32, "keypoint names, points, confidences per Skeleton; more: malformed"),
+    # 32: the Panda's 7 joints (9 with the fingers) with room; also the values per reference point
+    ("max_joint_state_joints", 32, "names and values per JointState and per reference point"),
+    # 256: the executor's 0.25 s window (51 points, panda_sim_bridge executor) even at 1 ms steps
+    ("max_reference_points", 256, "points per /panda/reference window; more: the window is ignored"),
 )
 _ROS_TYPES = {
     "double": Parameter.Type.DOUBLE,
@@ -72,18 +94,14 @@ _ROS_TYPES = {
 _STATE_COLOURS = ((0.1, 0.8, 0.2, 0.15), (0.9, 0.1, 0.1, 0.25), (0.95, 0.7, 0.1, 0.2), (0.6, 0.0, 0.6, 0.3))
 
 
-def stamp_to_s(stamp: Time) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
-
-
 def s_to_stamp(t_s: float) -> Time:
-    sec = math.floor(t_s)
-    return Time(sec=int(sec), nanosec=min(int(round((t_s - sec) * 1e9)), 999_999_999))
+    """A time [s] as a builtin_interfaces/Time (``fluency_logger.ros_time``)."""
+    return ros_time.s_to_stamp(t_s, Time)
 
 
 def s_to_duration(t_s: float) -> Duration:
-    sec = math.floor(t_s)
-    return Duration(sec=int(sec), nanosec=min(int(round((t_s - sec) * 1e9)), 999_999_999))
+    """A duration [s] as a builtin_interfaces/Duration (``fluency_logger.ros_time``)."""
+    return ros_time.s_to_stamp(t_s, Duration)
 
 
 def joint_state_arrays(msg: JointState) -> tuple[np.ndarray, np.ndarray]:
@@ -153,9 +171,33 @@ def stop_trajectory_message(result: CycleResult, stamp_s: float) -> JointTraject
 
 
 def header_stamp_s(data: bytes) -> float:
-    """header.stamp [s] of a serialized message whose first field is a std_msgs/Header; 0.0 when the bytes
-    are too short (``serialized.header_stamp_ns``)."""
-    return header_stamp_ns(data) * 1e-9
+    """header.stamp [s] of a serialized message whose first field is a std_msgs/Header; 0.0 when it has
+    none (``fluency_logger.cdr.stamp_ns`` is None: too short, unset or invalid), so that such a sample is
+    the oldest one, which the cycle reports as stale."""
+    stamp = stamp_ns(data)
+    return 0.0 if stamp is None else stamp * 1e-9
+
+
+def _checked_message(data: bytes, msg_type, check, limits: InputLimits):
+    """``data`` deserialized as ``msg_type`` if ``check(data, limits)`` passes; else ValueError with its
+    reason, or with ``undecodable_error`` (not the DDS layer's text, which may be another topic's)."""
+    reason = check(data, limits)
+    if reason:
+        raise ValueError(reason)
+    try:
+        return deserialize_message(data, msg_type)
+    except Exception:
+        raise ValueError(undecodable_error(len(data))) from None
+
+
+def _take_raw(sub) -> list[bytes]:
+    """At most ``MAX_TAKEN`` serialized samples queued on the raw subscription ``sub``: a flood of
+    messages arriving while the cycle takes them must not hold the cycle."""
+    out: list[bytes] = []
+    with sub.handle:
+        while len(out) < MAX_TAKEN and (taken := sub.handle.take_message(sub.msg_type, True)) is not None:
+            out.append(taken[0])
+    return out
 
 
 def usable_sample(samples: list, t0_s: float, period_s: float) -> tuple[object | None, object | None]:
@@ -194,6 +236,19 @@ def lockstep_parameters(node: Node) -> tuple[float, float]:
             raise ParameterError(f"{name} must be a number >= 0 [s] (got {value!r})")
         values.append(float(value))
     return values[0], values[1]
+
+
+def input_limits(node: Node) -> InputLimits:
+    """The input limits (``INPUT_LIMIT_PARAMETERS``), declared on the node like the lockstep parameters:
+    they bound what the node converts, not a safety decision, and default to the values above.
+    ``ParameterError`` (exit status 2) for a value that is not an integer >= 1."""
+    values = {
+        name: node.declare_parameter(
+            name, default, ParameterDescriptor(description=text, dynamic_typing=True)
+        ).value
+        for name, default, text in INPUT_LIMIT_PARAMETERS
+    }
+    return InputLimits(**values)
 
 
 class PolledCallbackGroup(CallbackGroup):
@@ -237,7 +292,7 @@ class SupervisorNode(Node):
         # Inputs keep their latest few samples; the cycle uses the newest one stamped before its t0. The 1 kHz
         # joint states are polled (PolledCallbackGroup, taken serialized by the cycle); the reference and the
         # skeletons are converted in their callbacks, off the cycle's critical path.
-        latest = QoSProfile(depth=4, reliability=ReliabilityPolicy.RELIABLE)
+        latest = QoSProfile(depth=INPUT_QUEUE_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         self._pending: dict[str, list] = {topics.JOINT_STATES: [], topics.REFERENCE: [], topics.SKELETONS: []}
         self._js_sub = self.create_subscription(
             JointState,
@@ -247,9 +302,16 @@ class SupervisorNode(Node):
             callback_group=PolledCallbackGroup(),
             raw=True,
         )
+        # Every input is taken serialized (raw) and checked (``input_checks``) before it is deserialized: a
+        # message over the limits costs the callback a few length words, and an undecodable one is this
+        # node's error on its own topic (a take that deserializes drops it silently in the DDS layer and
+        # leaves its error text behind for the next unrelated rclpy error: the old "sample of
+        # /joint_states dropped: ... Skeletons_").
+        self._limits = input_limits(self)
         self._spun_subs = {  # topic (as named in ``topics``, whatever the remapping) -> (subscription, convert)
             topic: (self.create_subscription(msg_type, topic,
-                                             lambda m, t=topic, f=convert: self._spun_sample(t, f, m), latest),
+                                             lambda m, t=topic, f=convert: self._spun_sample(t, f, m), latest,
+                                             raw=True),
                     convert)
             for msg_type, topic, convert in (
                 (JointTrajectory, topics.REFERENCE, self._reference_sample),
@@ -259,6 +321,10 @@ class SupervisorNode(Node):
         self.status_pub = self.create_publisher(SafetyStatus, topics.SAFETY_STATUS, reliable)
         self.stop_pub = self.create_publisher(JointTrajectory, topics.STOP_TRAJECTORY, reliable)
         self.marker_pub = self.create_publisher(MarkerArray, topics.SSM_MARKERS, 10)
+        latched = QoSProfile(
+            depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+        )  # issue 14: the override is latched, so a late subscriber has the current value at once
+        self.override_pub = self.create_publisher(Float64, topics.SPEED_OVERRIDE, latched)
         self.create_timer(self.params.timing.period_s, self._on_cycle)
         # The cycle budget is a deadline on the node clock: wall time in real time. In sim time the node clock
         # does not move during a cycle (it follows /clock between callbacks), so the budget is not enforced
@@ -283,18 +349,19 @@ class SupervisorNode(Node):
 
     # ----- inputs (never raise) -----------------------------------------------------------------------
     # Each converter turns a message into an "apply" function that installs it as the cycle's input.
-    def _joint_state_sample(self, msg: JointState):
-        stamp = stamp_to_s(msg.header.stamp)
+    # Each takes the serialized message (``_checked_message``).
+    def _joint_state_sample(self, data: bytes):
+        stamp = header_stamp_s(data)
         try:
-            q, dq = joint_state_arrays(msg)
+            q, dq = joint_state_arrays(_checked_message(data, JointState, joint_state_error, self._limits))
             value = (q, dq, stamp, "")
         except Exception as exc:  # a bad message is an input fault, not a crash
             value = (None, None, stamp, f"malformed joint state: {exc}")
         return lambda: setattr(self, "_js", value)
 
-    def _reference_sample(self, msg: JointTrajectory):
+    def _reference_sample(self, data: bytes):
         try:
-            window = reference_window(msg)
+            window = reference_window(_checked_message(data, JointTrajectory, reference_error, self._limits))
             return lambda: setattr(self, "_reference", window)
         except Exception as exc:
             text = f"reference window ignored: {exc}"
@@ -305,9 +372,13 @@ class SupervisorNode(Node):
 
             return ignore
 
-    def _skeleton_sample(self, msg: Skeletons):
-        stamp = stamp_to_s(msg.header.stamp)
+    def _skeleton_sample(self, data: bytes):
+        stamp = header_stamp_s(data)
         try:
+            msg = _checked_message(data, Skeletons, skeletons_error, self._limits)
+            wrong_frame = frame_error(msg.header.frame_id)
+            if wrong_frame:  # keypoints in another frame: not compared with the robot (cycle: a fault)
+                raise ValueError(wrong_frame)
             value = (skeleton_arrays(msg), "")
         except (SkeletonError, ValueError, TypeError) as exc:
             value = (no_people(), str(exc))
@@ -318,13 +389,14 @@ class SupervisorNode(Node):
 
         return install
 
-    def _spun_sample(self, topic: str, convert, msg) -> None:
-        """Executor callback of the reference and the skeletons: convert now, keep for the cycle."""
+    def _spun_sample(self, topic: str, convert, data: bytes) -> None:
+        """Executor callback of the reference and the skeletons (serialized): convert now, keep for the
+        cycle."""
         try:
             if topic == topics.SKELETONS:
                 self._skeletons_silent = False
             pending = self._pending[topic]
-            pending.append((stamp_to_s(msg.header.stamp), convert(msg)))
+            pending.append((header_stamp_s(data), convert(data)))
             del pending[:-MAX_PENDING]  # a cycle that does not come (clock stopped) must not pile them up
         except Exception as exc:  # never raise from a callback: the input ages into a fault
             self._warn(f"convert {topic}", f"sample of {topic} dropped: {exc}")
@@ -361,9 +433,7 @@ class SupervisorNode(Node):
         period_s = self.params.timing.period_s
         js = self._pending[topics.JOINT_STATES]
         try:
-            with self._js_sub.handle:
-                while (taken := self._js_sub.handle.take_message(JointState, True)) is not None:
-                    js.append((header_stamp_s(taken[0]), taken[0]))
+            js.extend((header_stamp_s(data), data) for data in _take_raw(self._js_sub))
             # what arrived for the spun inputs but the executor has not run yet (it runs a ready timer first)
             for topic in self._spun_subs:
                 self._take_queued(topic)
@@ -379,8 +449,8 @@ class SupervisorNode(Node):
                 continue
             try:
                 apply = use[1]
-                if topic == topics.JOINT_STATES:
-                    apply = self._joint_state_sample(deserialize_message(apply, JointState))
+                if topic == topics.JOINT_STATES:  # polled: only the sample used is checked and converted
+                    apply = self._joint_state_sample(apply)
                 apply()
             except Exception as exc:
                 if self.context.ok():
@@ -389,9 +459,8 @@ class SupervisorNode(Node):
     def _take_queued(self, topic: str) -> None:
         """Take and convert what the subscription of a spun input has queued (``_spun_sample``)."""
         sub, convert = self._spun_subs[topic]
-        with sub.handle:
-            while (taken := sub.handle.take_message(sub.msg_type, False)) is not None:
-                self._spun_sample(topic, convert, taken[0])
+        for data in _take_raw(sub):
+            self._spun_sample(topic, convert, data)
 
     def _newest_skeleton_stamp_s(self) -> float:
         stamps = [t for t, _ in self._pending[topics.SKELETONS]]
@@ -441,6 +510,8 @@ class SupervisorNode(Node):
                     reaction_ms = (self.get_clock().now().nanoseconds * 1e-9 - self._sk_stamp) * 1e3
             cycle_ms = (time.perf_counter() - wall_start) * 1e3
             self.status_pub.publish(self._status(out, t0, reaction_ms, cycle_ms))
+            if self.params.approach == "speed_scaling":  # every cycle (20 Hz); Approaches 1-3 send none
+                self.override_pub.publish(Float64(data=float(out.speed_override)))
             self.marker_pub.publish(self._markers(out, t0))
             if self._js[3]:
                 self._warn("joint_state", self._js[3])
@@ -488,6 +559,7 @@ class SupervisorNode(Node):
             reaction_budget_exceeded=exceeded,
             binding_limit=r.binding_limit,
             reason=reason,
+            speed_override=float(out.speed_override),
         )
         status.header.stamp = s_to_stamp(t0_s)
         status.header.frame_id = topics.BASE_FRAME

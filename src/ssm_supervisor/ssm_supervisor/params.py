@@ -25,8 +25,10 @@ import yaml
 
 from ssm_supervisor.capsules import CapsuleParams
 from ssm_supervisor.feasibility import FEASIBILITY_MODES
+from ssm_supervisor.person_tracking import TrackingParams
 from ssm_supervisor.resume_gate import ResumeParams
 from ssm_supervisor.robot_model import FRICTION_MODELS
+from ssm_supervisor.speed_scaling_params import SpeedScalingParams, validate_speed_scaling
 from ssm_supervisor.stop_time import StopTimeParams
 from ssm_supervisor.zones import APPROACH_NUMBERS, ZoneParams
 
@@ -65,21 +67,32 @@ class TimingParams:
 class SupervisorParams:
     """All supervisor parameters."""
 
-    approach: str  # "optimal" (Approach 1), "linear_search" (2), "static" (3)
+    approach: str  # "optimal" (Approach 1), "linear_search" (2), "static" (3), "speed_scaling" (4)
     solver: str  # Approach 1: "exact" or "ipopt"
     timing: TimingParams
     zones: ZoneParams
     capsules: CapsuleParams
     resume: ResumeParams
     stop_time: StopTimeParams
+    tracking: TrackingParams
+    speed_scaling: SpeedScalingParams  # Approach 4 (speed_scaling.py); the same in every file
 
     @property
     def approach_number(self) -> int:
         return APPROACH_NUMBERS[self.approach]
 
     @property
+    def lead_time_s(self) -> float:
+        """L, from a check to the start of the stop it covers: t_r (Table I), or one period T more when the
+        zones hold until the next cycle (``zones.valid_until_next_cycle``, ``zones`` docstring)."""
+        period = self.timing.period_s if self.zones.valid_until_next_cycle else 0.0
+        return self.timing.reaction_time_s + period
+
+    @property
     def strategy_name(self) -> str:
         """Name for ``stop_time.make_strategy``: optimal_exact, optimal_ipopt, linear_search or static."""
+        if self.approach == "speed_scaling":  # Approach 4 checks with Approach 1's exact solver
+            return "optimal_exact"
         return f"optimal_{self.solver}" if self.approach == "optimal" else self.approach
 
     def to_ros_parameters(self) -> dict[str, Any]:
@@ -99,6 +112,8 @@ GROUPS: tuple[tuple[str, type], ...] = (
     ("capsules", CapsuleParams),
     ("resume", ResumeParams),
     ("stop_time", StopTimeParams),
+    ("tracking", TrackingParams),
+    ("speed_scaling", SpeedScalingParams),
 )
 
 _KINDS = {float: "double", int: "integer", bool: "bool", str: "string"}
@@ -186,6 +201,25 @@ def from_ros_parameters(values: Mapping[str, Any]) -> SupervisorParams:
     return params
 
 
+# The safety choices of issue 13 switched off: the paper's check (zones of Table I over t_r, six capsules,
+# each frame on its own, t_s,wc fault stops, no stop from beyond the scaled limits). The study's "paper"
+# human model; the body-size limits have no paper setting (they only accept more adult bodies).
+PAPER_CHECK: dict[str, Any] = {
+    "zones.valid_until_next_cycle": False,
+    "capsules.hands": False,
+    "tracking.enabled": False,
+    "stop_time.plan_fault_stops": False,
+    "stop_time.exempt_initial_state": False,
+}
+
+
+def with_values(params: SupervisorParams, values: Mapping[str, Any]) -> SupervisorParams:
+    """``params`` with some flat parameters replaced (validated; ParameterError naming a bad one)."""
+    flat = params.to_ros_parameters()
+    flat.update(values)
+    return from_ros_parameters(flat)
+
+
 def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     """Nested {a: {b: v}} as {"a.b": v}, as ROS 2 reads nested parameter files."""
     flat: dict[str, Any] = {}
@@ -258,6 +292,30 @@ def validate(p: SupervisorParams) -> None:
     _require(r.hold_time_s >= 0.0, "resume.hold_time_s", ">= 0", r.hold_time_s)
     _require(r.rest_speed_rad_s > 0.0, "resume.rest_speed_rad_s", "> 0", r.rest_speed_rad_s)
     _validate_stop_time(p.stop_time)
+    _validate_tracking(p.tracking, p.zones)
+    validate_speed_scaling(p.speed_scaling, _require)
+    _require(
+        p.approach != "speed_scaling" or p.solver == "exact",
+        "solver",
+        "exact for approach speed_scaling (Approach 4 uses Approach 1's exact solver)",
+        p.solver,
+    )
+
+
+def _validate_tracking(t: TrackingParams, z: ZoneParams) -> None:
+    _require(
+        t.hold_time_s >= 0.0 and t.hold_time_s != float("inf"),
+        "tracking.hold_time_s",
+        ">= 0 and finite",
+        t.hold_time_s,
+    )
+    _require(t.association_noise_m >= 0.0, "tracking.association_noise_m", ">= 0", t.association_noise_m)
+    _require(
+        not t.enabled or z.skeleton_age_allowance,
+        "tracking.enabled",
+        "false when zones.skeleton_age_allowance is false (held parts grow by their age)",
+        t.enabled,
+    )
 
 
 def _validate_timing(t: TimingParams) -> None:
@@ -290,9 +348,16 @@ def _validate_capsules(c: CapsuleParams) -> None:
     )
     _require(all(r > 0.0 for r in c.robot_radius_m), "capsules.robot_radius_m", "all > 0", c.robot_radius_m)
     for f in dataclasses.fields(c):
-        if f.name.endswith("_radius_m") and f.name != "robot_radius_m" or f.name.endswith("_max_length_m"):
+        if f.name.endswith("_radius_m") and f.name != "robot_radius_m" or f.name.startswith("stature_"):
             value = getattr(c, f.name)
             _require(value > 0.0, f"capsules.{f.name}", "> 0", value)
+    _require(
+        c.stature_max_m >= c.stature_min_m,
+        "capsules.stature_max_m",
+        f">= capsules.stature_min_m ({c.stature_min_m})",
+        c.stature_max_m,
+    )
+    _require(c.length_noise_m >= 0.0, "capsules.length_noise_m", ">= 0", c.length_noise_m)
     _require(0.0 <= c.min_confidence <= 1.0, "capsules.min_confidence", "in [0, 1]", c.min_confidence)
     _require(1 <= c.min_valid_capsules <= 6, "capsules.min_valid_capsules", "in [1, 6]", c.min_valid_capsules)
 

@@ -1,4 +1,4 @@
-"""Hysteresis for resuming after a stop (DESIGN.md "Timing model": resume after a hold time of passed checks).
+"""Hysteresis for resuming after a stop (docs/design.md "Timing model": resume after a hold time of passed checks).
 
 The robot is cleared to resume only when the separation check has passed in every cycle for at least
 ``hold_time_s`` and the robot is at rest (Euclidean norm of the measured joint velocities below

@@ -31,7 +31,7 @@ from ssm_supervisor.feasibility import (
     KinematicConstraints,
     exact_kinematic_extrema,
 )
-from ssm_supervisor.robot_model import FRICTION_MODELS, PandaModel
+from ssm_supervisor.robot_model import FRICTION_MODELS, JointLimits, PandaModel
 from ssm_supervisor.stop_trajectory import InvalidStateError, StopTrajectory, validate_state
 
 __all__ = [
@@ -53,7 +53,7 @@ DYNAMIC_SCAN_STEP_S = 0.002
 
 @dataclass(frozen=True)
 class StopTimeParams:
-    """Parameters of the stop-time strategies (defaults: shared reference parameters.md)."""
+    """Parameters of the stop-time strategies (defaults: docs/parameters.md)."""
 
     t_s_min_s: float = 0.01  # lower bound of t_s: lab code lbx = 0.01
     t_s_max_s: float = 0.40  # upper bound of t_s: lab code ubx (2024 revision)
@@ -70,7 +70,7 @@ class StopTimeParams:
         0.30,
         0.35,
         0.40,
-    )  # parameters.md (inferred)
+    )  # docs/parameters.md (inferred)
     n_intervals: int = 10  # constraint samples along the stop: lab code n = 10 (11 points)
     safety_factor: float = 0.8  # on every Table II limit: lab code toll = 0.8
     friction: str = "none"  # torque model: none (lab code), viscous_coulomb (paper eq. 3), gaz (Gaz et al.)
@@ -80,6 +80,14 @@ class StopTimeParams:
     # feasible stop is up to 0.51 s, README), plan the smallest feasible t_s up to this bound rather than an
     # infeasible t_s,wc stop that the robot would reject; the zones are then sized with that t_s.
     t_s_extend_max_s: float = 1.0
+    # Proposed (safety): a stop planned from a state already beyond the scaled limits (mid-stop, mid-resume)
+    # is held to max(limit, its own initial value) for the terms t_s cannot change (``initial_relaxation``);
+    # False: the paper's check, under which no t_s is feasible from such a state (a t_s,wc fault stop).
+    exempt_initial_state: bool = True
+    # Proposed (safety): a fault stop (unsafe sensing, overrun) from a valid robot state is the strategy's
+    # feasible stop, the one the zones were sized with; False: t_s,wc (the paper's worst case), which from
+    # the tasks' peak speeds is infeasible and moves the robot farther than the zones assumed.
+    plan_fault_stops: bool = True
 
     def validate(self) -> None:
         """ValueError when the parameters are inconsistent."""
@@ -97,6 +105,43 @@ class StopTimeParams:
             raise ValueError(f"need t_s_extend_max_s >= t_s_max_s, got {self.t_s_extend_max_s}")
         if self.tolerance_s <= 0.0 or self.n_intervals < 1 or self.ipopt_max_iter < 1:
             raise ValueError("need tolerance_s > 0, n_intervals >= 1, ipopt_max_iter >= 1")
+
+
+RELAXATION_MARGIN = 1e-9  # relative: the initial sample itself passes despite rounding
+
+
+def initial_relaxation(checker: FeasibilityChecker, q, dq, ddq) -> np.ndarray | None:
+    """Divisors (6, 7) of the ratios for a stop from a state beyond the scaled limits, or None if within.
+
+    A stop from (q_i, dq_i, ddq_i) starts with exactly that state, whatever t_s: when |dq_i|, |ddq_i| or the
+    torque tau(q_i, dq_i, ddq_i) already exceed safety_factor x Table II (during a stop or a resume ramp),
+    the paper's check (eq. 2) has no feasible t_s. Instead each such term is held to max(1, r_0) times its
+    scaled limit, r_0 its ratio at the initial state: the stop may not exceed where it starts (never more
+    than the unscaled Table II, which ``validate_state`` enforces on the state), and returns within the
+    scaled limits as it decelerates. Jerk and torque rate keep the scaled limits (a longer stop meets them).
+    """
+    r0 = np.ones((6, 7))
+    r0[1] = np.abs(dq) / checker.limits.dq_max
+    r0[2] = np.abs(ddq) / checker.limits.ddq_max
+    r0[4] = (
+        np.abs(checker.model.rnea_batch_unchecked(q[None], dq[None], ddq[None])[0]) / checker.limits.tau_max
+    )
+    if r0.max() <= 1.0:
+        return None
+    return np.maximum(r0 * (1.0 + RELAXATION_MARGIN), 1.0)
+
+
+def relaxed_limits(limits: JointLimits, relax: np.ndarray) -> JointLimits:
+    """``limits`` with velocity, acceleration and torque limits times the rows of ``relax`` (6, 7)."""
+    return JointLimits(
+        q_min=limits.q_min,
+        q_max=limits.q_max,
+        dq_max=limits.dq_max * relax[1],
+        ddq_max=limits.ddq_max * relax[2],
+        dddq_max=limits.dddq_max,
+        tau_max=limits.tau_max * relax[4],
+        dtau_max=limits.dtau_max,
+    )
 
 
 @dataclass(frozen=True)
@@ -138,9 +183,14 @@ class _StrategyBase:
         self.checker = FeasibilityChecker(
             model, params.safety_factor, params.n_intervals, params.feasibility_mode
         )
+        self._relax: np.ndarray | None = None  # (6, 1..7) divisors of the ratios in the current solve
 
     def _inputs(self, q_i, dq_i, ddq_i, prev_stop_time_s):
+        """Validated state and clipped t_s,prev; sets the relaxation of this solve (``initial_relaxation``)."""
         q, dq, ddq = validate_state(q_i, dq_i, ddq_i, self.model.limits)
+        self._relax = None
+        if self.params.exempt_initial_state:
+            self._relax = initial_relaxation(self.checker, q, dq, ddq)
         try:
             prev = float(prev_stop_time_s)
         except (TypeError, ValueError) as exc:
@@ -151,7 +201,22 @@ class _StrategyBase:
         return q, dq, ddq, min(max(prev, p.t_s_min_s), p.t_s_max_s)
 
     def _ratios(self, q, dq, ddq, T: float) -> np.ndarray:
-        return self.checker.ratios(q, dq, ddq, T)
+        """(6, 7) ratios of the stop of T s against the limits of this solve (relaxed, see ``_inputs``)."""
+        r = self.checker.ratios(q, dq, ddq, T)
+        return r if self._relax is None else r / self._relax
+
+    def _limits(self) -> JointLimits:
+        """The scaled limits of this solve (relaxed where the initial state is beyond them)."""
+        return (
+            self.checker.limits if self._relax is None else relaxed_limits(self.checker.limits, self._relax)
+        )
+
+    def _kinematic_constraints(self, q, dq, ddq, u=None) -> KinematicConstraints:
+        """Sampled kinematic constraints (at ``u``, default the checker's samples) under ``_limits()``."""
+        if self._relax is None:
+            return self.checker.kinematic_constraints(q, dq, ddq, u)
+        u = self.checker.u if u is None else np.asarray(u, dtype=float)
+        return KinematicConstraints.build(q, dq, ddq, u, self._limits())
 
     def _result(self, q, dq, ddq, T, ratios, start, fallback=False, reason="") -> StopTimeResult:
         if ratios is None:
@@ -261,7 +326,7 @@ class OptimalExact(_StrategyBase):
         start = time.perf_counter()
         q, dq, ddq, prev = self._inputs(q_i, dq_i, ddq_i, prev_stop_time_s)
         p = self.params
-        kc = self.checker.kinematic_constraints(q, dq, ddq)
+        kc = self._kinematic_constraints(q, dq, ddq)
         if p.w1 <= p.w0:
             found = self._search(q, dq, ddq, kc, p.t_s_min_s, +1, p.t_s_min_s, p.t_s_max_s)
             if found is None:
@@ -378,9 +443,9 @@ class OptimalExact(_StrategyBase):
 
     def _cut(self, q, dq, ddq, T, ratios) -> KinematicConstraints:
         """Constraints at the instants of the violated exact kinematic extrema (cutting planes)."""
-        _, u_star = exact_kinematic_extrema(q, dq, ddq, T, self.checker.limits)
+        _, u_star = exact_kinematic_extrema(q, dq, ddq, T, self._limits())
         u = np.unique(np.round(u_star[ratios[:4] > 1.0], 12))
-        return self.checker.kinematic_constraints(q, dq, ddq, u)
+        return self._kinematic_constraints(q, dq, ddq, u)
 
 
 class OptimalIpopt(_StrategyBase):

@@ -13,6 +13,7 @@ SAFETY_STATUS = "/ssm/status"  # ssm_interfaces/SafetyStatus, 20 Hz (every super
 STOP_TRAJECTORY = "/ssm/stop_trajectory"  # trajectory_msgs/JointTrajectory, header.stamp = start t0 + t_r
 SSM_MARKERS = "/ssm/markers"  # visualization_msgs/MarkerArray: capsules, zones, closest pair
 REFERENCE = "/panda/reference"  # trajectory_msgs/JointTrajectory: the executor's reference, next window
+SPEED_OVERRIDE = "/ssm/speed_override"  # std_msgs/Float64, transient local, 20 Hz: alpha (Approach 4)
 TASK_STATUS = "/panda/task_status"  # ssm_interfaces/TaskStatus, 50 Hz
 CLOCK = "/clock"  # rosgraph_msgs/Clock, published by the simulated robot in sim-time runs
 
@@ -25,14 +26,3 @@ def recorder_progress(recorder_name: str) -> str:
 
 BASE_FRAME = "panda_link0"
 CAMERA_FRAME = "camera_color_optical_frame"
-
-ALL_TOPICS = (
-    JOINT_STATES,
-    SKELETONS,
-    SKELETON_MARKERS,
-    SAFETY_STATUS,
-    STOP_TRAJECTORY,
-    SSM_MARKERS,
-    REFERENCE,
-    TASK_STATUS,
-)

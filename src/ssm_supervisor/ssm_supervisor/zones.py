@@ -25,6 +25,23 @@ the smallest zone margin (chosen in ``cycle.py``); with nobody in view it is the
 the unprojected speed, the radius toward a human in the least favourable direction (then S_s of
 Approaches 1 and 2 coincide).
 
+Zones valid until the next decision (``zones.valid_until_next_cycle``, a choice of this project for safety,
+on by default; false gives Table I exactly). Table I covers t_r + t_s from the check, but a cycle that says
+"clear" is followed by the next check one period T = 1 / ``timing.rate_hz`` later, and only that cycle can
+stop the robot. ISO 13855, S = K T_total + C, with T_total the time from the sensor's frame to the robot at
+rest if this cycle says "clear" and the next says "stop": frame age + T + t_r + t_s'. Hence, with the lead
+time L = T + t_r (``lead_time_s``):
+
+- S_h = v_h (L + t_s') (the frame's age is added on the human side, ``human_allowance_m``);
+- S_r = the robot's own motion from the check to the start of that stop: Approach 1 the integral of its
+  end-point speed along the executor's reference over [t0, t0 + L] (``lead_motion_m``), Approaches 2 and 3
+  v_r L;
+- S_s = the stop the next cycle would plan: t_s' and its integral from the reference state at t0 + L
+  (``cycle.py`` plans it), not from this cycle's state at t0 + t_r (the robot may be accelerating).
+
+With L = t_r and t_s' = t_s (the paper's setting) these are Table I. Approach 3 with the defaults:
+r_sz = 0.125 + 1.6 (0.10 + 0.40) + 2 (0.10) + 2 (0.40) = 1.925 m (paper: 1.745 m).
+
 Integrals: Gauss-Legendre quadrature of the end-point speeds of the stop trajectory, from the robot model
 (``capsule_points_and_velocities``), split at u = t / t_s = 1/3 with half of the ``quadrature_nodes`` on each
 piece. Why the split: the stop of section 2.2.1 ends where it starts, so the robot moves on and comes back;
@@ -44,7 +61,10 @@ from typing import Protocol
 
 import numpy as np
 
-APPROACH_NUMBERS: dict[str, int] = {"optimal": 1, "linear_search": 2, "static": 3}
+from ssm_supervisor.capsules import ARM_SPEED_CAPSULES
+
+# speed_scaling (issue 14) sizes its zones as Approach 1 (speed_scaling.py checks with approach "optimal")
+APPROACH_NUMBERS: dict[str, int] = {"optimal": 1, "linear_search": 2, "static": 3, "speed_scaling": 4}
 
 
 class ZoneError(ValueError):
@@ -61,26 +81,34 @@ class ZoneParams:
     quadrature_nodes: int
     v_h_arm_m_s: float  # approach speed of the arm capsules (human allowance, ``human_allowance_m``)
     skeleton_age_allowance: bool  # the human may have moved for the skeleton's age (``human_allowance_m``)
+    valid_until_next_cycle: bool  # zones cover the time to the next decision (module docstring)
+
+
+def capsule_speed_m_s(params: ZoneParams, capsule_names) -> np.ndarray:
+    """Approach speed bound of each human capsule (m,): v_h,arm for arms and hands, v_h for the others."""
+    arm = np.array([name in ARM_SPEED_CAPSULES for name in capsule_names], dtype=bool)
+    return np.where(arm, max(params.v_h_arm_m_s, params.v_h_m_s), params.v_h_m_s)
 
 
 def human_allowance_m(
-    params: ZoneParams, capsule_names, reaction_time_s: float, stop_time_s: float, skeleton_age_s: float
+    params: ZoneParams, capsule_names, lead_time_s: float, stop_time_s: float, age_s
 ) -> np.ndarray:
     """Extra radius [m] of each human capsule in the check ``distance < r_sz + r_h + allowance``.
 
     Table I's S_h = v_h (t_r + t_s) assumes every body part approaches at v_h = 1.6 m/s. The arms do not:
     a swinging wrist of a walker reaches about 2.5 m/s (README), and ISO 13855 takes K = 2000 mm/s for hands
-    and arms. For an arm capsule the allowance is (v_h,arm - v_h)(t_r + t_s); with
-    ``skeleton_age_allowance`` every capsule also gets v (age), the distance it may have moved since the
-    camera frame was taken (ISO 13855 counts the detection time in the overall stopping time). Both leave the
-    zones of Table I (and Approach 3's r_sz = 1.745 m) as they are and act on the human side of the check.
+    and arms. For an arm or hand capsule the allowance is (v_h,arm - v_h)(L + t_s), L the lead time of the
+    zones (t_r, or T + t_r when they hold until the next cycle); with ``skeleton_age_allowance`` every capsule
+    also gets v (age), the distance it may have moved since the camera frame it was seen in (ISO 13855 counts
+    the detection time in the overall stopping time). ``age_s`` is one age for all, or one per capsule
+    (capsules held by the tracker are older). Both leave the zones of Table I as they are and act on the
+    human side of the check.
     """
-    names = tuple(capsule_names)
-    arm = np.array([name.endswith("arm") for name in names], dtype=bool)
-    speed = np.where(arm, max(params.v_h_arm_m_s, params.v_h_m_s), params.v_h_m_s)
-    allowance = (speed - params.v_h_m_s) * (reaction_time_s + stop_time_s)
-    if params.skeleton_age_allowance and np.isfinite(skeleton_age_s):
-        allowance = allowance + speed * max(float(skeleton_age_s), 0.0)
+    speed = capsule_speed_m_s(params, tuple(capsule_names))
+    allowance = (speed - params.v_h_m_s) * (lead_time_s + stop_time_s)
+    if params.skeleton_age_allowance:
+        age = np.broadcast_to(np.asarray(age_s, dtype=float), speed.shape)
+        allowance = allowance + speed * np.where(np.isfinite(age), np.maximum(age, 0.0), 0.0)
     return allowance
 
 
@@ -173,6 +201,21 @@ def stop_kinematics(model: CapsuleKinematics, trajectory, n_nodes: int) -> StopK
     return StopKinematics(vel[0], times, weights, vel[1:])
 
 
+def lead_motion_m(model: CapsuleKinematics, state_at, t0_s: float, lead_time_s: float, n_nodes: int):
+    """Distance [m] each robot capsule's end points may move over [t0, t0 + L] (k,): the integral of
+    v_s,k(t) = max(|a_dot_k|, |b_dot_k|) along ``state_at(t) -> (q, dq, ddq)`` (the executor's reference),
+    n-point Gauss-Legendre (the reference is a smooth quintic spline)."""
+    times, weights = gauss_legendre(t0_s, t0_s + lead_time_s, n_nodes)
+    states = [state_at(t) for t in times]
+    q, dq = np.stack([x[0] for x in states]), np.stack([x[1] for x in states])
+    batch = getattr(model, "capsule_velocities_batch", None)
+    if batch is not None:
+        vel = np.asarray(batch(np.atleast_2d(q), np.atleast_2d(dq)), dtype=float)
+    else:
+        vel = np.stack([model.capsule_points_and_velocities(q[i], dq[i])[1] for i in range(len(times))])
+    return weights @ endpoint_speed(vel)
+
+
 def endpoint_speed(velocity_m_s: np.ndarray) -> np.ndarray:
     """v_s,k = max(|a_dot_k|, |b_dot_k|): (..., k, 2, 3) -> (..., k)."""
     return np.sqrt((velocity_m_s * velocity_m_s).sum(axis=-1)).max(axis=-1)
@@ -190,17 +233,20 @@ def size_zones(
     approach: str,
     params: ZoneParams,
     robot_radius_m: np.ndarray,
-    reaction_time_s: float,
+    lead_time_s: float,
     stop_time_s: float,
     worst_case_stop_time_s: float,
     kinematics: StopKinematics | None,
     directions: np.ndarray | None = None,
+    lead_motion_m: np.ndarray | None = None,
 ) -> Zones:
     """S_p and r_sz of Table I for ``approach`` ("optimal", "linear_search", "static").
 
-    ``robot_radius_m`` r_v (k,); ``kinematics`` the stop's end-point velocities (needed by Approaches 1, 2);
-    ``directions`` (k, m, 3) unit vectors robot -> human of the m human capsules (Approach 1; zero rows
-    where the axes touch). Approach 3 uses neither.
+    ``robot_radius_m`` r_v (k,); ``lead_time_s`` L, from the check to the start of the stop (t_r in Table I,
+    T + t_r for zones valid until the next cycle); ``kinematics`` the stop's end-point velocities (needed by
+    Approaches 1, 2); ``directions`` (k, m, 3) unit vectors robot -> human of the m human capsules
+    (Approach 1; zero rows where the axes touch); ``lead_motion_m`` (k,) Approach 1's S_r, the distance each
+    capsule moves over L (None: Table I's v_s,k t_r, the stop's start speed times L). Approach 3 uses none.
     """
     number = APPROACH_NUMBERS.get(approach)
     if number is None:
@@ -211,7 +257,7 @@ def size_zones(
     if d.ndim != 3 or d.shape[0] != k or d.shape[2] != 3:
         raise ZoneError(f"directions must have shape ({k}, m, 3), got {d.shape}")
     m = d.shape[1]
-    t_r, t_s, t_wc = float(reaction_time_s), float(stop_time_s), float(worst_case_stop_time_s)
+    t_r, t_s, t_wc = float(lead_time_s), float(stop_time_s), float(worst_case_stop_time_s)
     if not (np.isfinite([t_r, t_s, t_wc]).all() and t_r >= 0.0 and t_s > 0.0 and t_wc > 0.0):
         raise ZoneError(f"bad times: t_r = {t_r}, t_s = {t_s}, t_s,wc = {t_wc}")
     if number == 3:
@@ -228,7 +274,7 @@ def size_zones(
         s_r = np.full(k, params.v_r_m_s * t_r)
         s_s = np.repeat(s_s_free[:, None], m, axis=1)
     else:
-        s_r = endpoint_speed(kinematics.start_velocity_m_s) * t_r
+        s_r = endpoint_speed(kinematics.start_velocity_m_s) * t_r if lead_motion_m is None else lead_motion_m
         proj = projected_speed(kinematics.node_velocity_m_s, d)  # (n, k, m)
         s_s = np.einsum("n,nkm->km", kinematics.weights_s, proj)
         touching = ~(np.abs(d).sum(axis=-1) > 0.0)  # no direction: unprojected speed (conservative)

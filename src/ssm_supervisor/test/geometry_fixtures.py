@@ -10,7 +10,7 @@ from ssm_supervisor.keypoints import KEYPOINT_INDEX, NUM_KEYPOINTS
 
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "ssm_bringup" / "config"
 PAPER_TEST_A_WAYPOINTS = np.array(
-    [  # paper Table III (shared/reference/paper_results.json)
+    [  # paper Table III (src/ssm_bringup/ssm_bringup/data/paper_results.json)
         [-1.846, 0.632, -0.290, -1.626, 0.126, 2.268, -0.036],
         [-1.553, 0.689, 0.497, -1.473, 0.566, 2.746, 0.128],
         [-0.485, 0.763, 0.846, -2.340, 0.512, 2.565, 0.287],

@@ -22,15 +22,46 @@ from ssm_supervisor.keypoints import KEYPOINT_NAMES
 
 @pytest.fixture(scope="module")
 def cp():
+    """The paper's six capsules (hands are tested on their own below)."""
+    return replace(load().capsules, hands=False)
+
+
+@pytest.fixture(scope="module")
+def cp_hands():
     return load().capsules
+
+
+def average_body(stature_m: float, x_m: float = 1.5) -> tuple[np.ndarray, np.ndarray]:
+    """Keypoints (18, 3) of a body of average proportions (Drillis and Contini, heights as fractions of H:
+    eyes and ears 0.936, shoulders 0.818, hips 0.530, knees 0.285, ankles 0.039; upper arm 0.186, forearm
+    0.146; shoulder width 0.259, hip width 0.191), standing with the arms hanging, facing -x."""
+    H = stature_m
+    sh, hip = 0.259 * H / 2.0, 0.191 * H / 2.0
+    elbow_z, wrist_z = (0.818 - 0.186) * H, (0.818 - 0.186 - 0.146) * H
+    p = {"nose": (-0.09, 0.0, 0.90 * H), "neck": (0.0, 0.0, 0.818 * H)}
+    for side, y in (("right", 1.0), ("left", -1.0)):
+        p |= {
+            f"{side}_shoulder": (0.0, y * sh, 0.818 * H),
+            f"{side}_elbow": (0.0, y * sh, elbow_z),
+            f"{side}_wrist": (0.0, y * sh, wrist_z),
+            f"{side}_hip": (0.0, y * hip, 0.530 * H),
+            f"{side}_knee": (0.0, y * hip, 0.285 * H),
+            f"{side}_ankle": (0.0, y * hip, 0.039 * H),
+            f"{side}_eye": (-0.06, y * 0.035, 0.936 * H),
+            f"{side}_ear": (0.0, y * 0.075, 0.936 * H),
+        }
+    kp = np.zeros((len(KEYPOINT_NAMES), 3))
+    for name, xyz in p.items():
+        kp[K[name]] = xyz
+    return kp + [x_m, 0.0, 0.0], np.ones(len(KEYPOINT_NAMES))
 
 
 def test_full_skeleton_six_capsules(cp):
     kp, conf = standing_person()
     h = human_capsules(kp, conf, cp, [7])
-    assert h.names == HUMAN_CAPSULE_NAMES and h.people == 1 and not h.dropped and not h.unknown
+    assert h.names == HUMAN_CAPSULE_NAMES[:6] and h.people == 1 and not h.dropped and not h.unknown
     np.testing.assert_array_equal(h.person_ids, [7] * 6)
-    np.testing.assert_allclose(h.radii_m, [0.16, 0.15, 0.05, 0.05, 0.06, 0.06])  # parameters.md
+    np.testing.assert_allclose(h.radii_m, [0.16, 0.15, 0.05, 0.05, 0.06, 0.06])  # docs/parameters.md
     mid_ears = 0.5 * (kp[K["left_ear"]] + kp[K["right_ear"]])
     mid_hip = 0.5 * (kp[K["left_hip"]] + kp[K["right_hip"]])
     np.testing.assert_allclose(h.segments_m[0], [mid_ears, kp[K["neck"]]])
@@ -150,3 +181,49 @@ def test_reorder_keypoints():
         reorder_keypoints(["neck"], kp[:2], conf[:2])
     pts, c = reorder_keypoints([], np.zeros((0, 3)), np.zeros(0))  # an empty Skeleton: all missing
     assert (c == 0).all()
+
+
+def test_hands_extend_the_forearms_by_0108_stature(cp_hands):
+    for H in (1.45, 1.75, 2.0):
+        kp, conf = average_body(H)
+        h = human_capsules(kp, conf, cp_hands, [1])
+        assert h.names == HUMAN_CAPSULE_NAMES and not h.dropped and not h.unknown
+        for side in ("left", "right"):
+            fore = h.segments_m[h.names.index(f"{side}_forearm")]
+            hand = h.segments_m[h.names.index(f"{side}_hand")]
+            np.testing.assert_allclose(hand[0], fore[1])  # starts at the wrist
+            np.testing.assert_allclose(np.linalg.norm(hand[1] - hand[0]), 0.108 * H, rtol=1e-9)
+            along = (hand[1] - hand[0]) @ (fore[1] - fore[0])
+            assert along == pytest.approx(
+                np.linalg.norm(hand[1] - hand[0]) * np.linalg.norm(fore[1] - fore[0])
+            )
+        assert h.radii_m[h.names.index("left_hand")] == cp_hands.hand_radius_m
+    kp, conf = average_body(1.75)
+    conf[K["left_wrist"]] = 0.0
+    h = human_capsules(kp, conf, cp_hands)
+    assert "left_hand" not in h.names and "right_hand" in h.names  # a hand goes with its forearm
+
+
+def test_every_adult_body_is_accepted(cp_hands):
+    """Statures of the 1st-99th percentile adult range give no dropped capsule (issue 13)."""
+    for H in (1.45, 1.60, 1.75, 1.88, 1.95, 2.00):
+        kp, conf = average_body(H)
+        noisy = kp + np.random.default_rng(int(H * 100)).uniform(-0.02, 0.02, kp.shape)
+        for pts in (kp, noisy):
+            h = human_capsules(pts, conf, cp_hands)
+            assert not h.dropped and not h.unknown and h.people == 1, (H, h.dropped)
+
+
+def test_implausible_skeletons_are_still_rejected(cp_hands):
+    kp, conf = average_body(1.75)
+    long_arm = kp.copy()
+    long_arm[K["left_elbow"]] = long_arm[K["left_shoulder"]] + [0.0, 0.0, -0.8]  # an upper arm of 0.8 m
+    long_arm[K["left_wrist"]] = long_arm[K["left_elbow"]] + [0.0, 0.0, -0.25]
+    h = human_capsules(long_arm, conf, cp_hands)
+    assert {d.capsule for d in h.dropped} == {"left_upper_arm"} and "too long" in h.dropped[0].reason
+    long_trunk = kp.copy()
+    for name in ("left_hip", "right_hip"):
+        long_trunk[K[name]] = long_trunk[K[name]] + [0.0, 0.0, 1.0 - 0.288 * 1.75]  # neck to hips: 1 m
+        long_trunk[K[name], 2] = long_trunk[K["neck"], 2] - 1.0
+    h = human_capsules(long_trunk, conf, cp_hands, [2])
+    assert "trunk" not in h.names and h.unknown and "trunk" in h.unknown[0][1]

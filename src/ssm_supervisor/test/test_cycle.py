@@ -22,6 +22,7 @@ from ssm_supervisor.cycle import (
     supervise,
 )
 from ssm_supervisor.keypoints import KEYPOINT_INDEX as K
+from ssm_supervisor.params import PAPER_CHECK, with_values
 from ssm_supervisor.quintic import Quintic
 from ssm_supervisor.reference import ReferenceWindow
 from ssm_supervisor.robot_model import PandaModel
@@ -96,8 +97,21 @@ def setups(model):
     return out
 
 
+def no_time() -> float:
+    """A driven clock for the cycle budget: every cycle takes 0 s, so no decision depends on the load."""
+    return 0.0
+
+
+class DrivenSupervisor(Supervisor):
+    """The Supervisor with the driven clock (the budget check has its own test)."""
+
+    def step(self, inputs, clock=no_time):
+        return super().step(inputs, clock)
+
+
 def run(setups, model, approach, inputs, prev=0.2, **kw):
     params, strategy = setups[approach]
+    kw.setdefault("clock", no_time)
     return supervise(inputs, params, model, strategy, prev, **kw)
 
 
@@ -125,9 +139,35 @@ def test_nobody_in_view(setups, model):
 
 
 def test_static_zone_radius_in_the_cycle(setups, model):
-    res = run(setups, model, "static", inputs_at(2.2, person_x=4.0))
-    np.testing.assert_allclose(res.zone_radius_m, 1.745, atol=1e-12)
+    params, strategy = setups["static"]
+    paper = with_values(params, PAPER_CHECK)
+    res = supervise(inputs_at(2.2, person_x=4.0), paper, model, strategy, 0.2, clock=no_time)
+    np.testing.assert_allclose(res.zone_radius_m, 1.745, atol=1e-12)  # Table I
     assert res.stop_time_s == 0.4 and res.solver == ""
+    # valid until the next cycle: r_v + v_h (T + t_r + t_s,wc) + v_r (T + t_r) + v_r t_s,wc
+    res = run(setups, model, "static", inputs_at(2.2, person_x=4.0))
+    np.testing.assert_allclose(res.zone_radius_m, 0.125 + 1.6 * 0.5 + 2.0 * 0.1 + 2.0 * 0.4, atol=1e-12)
+
+
+def test_zones_valid_until_the_next_cycle_cover_the_next_stop_and_the_motion_before_it(setups, model):
+    """Approach 1: S_r is the capsules' motion over [t0, t0 + T + t_r] along the reference, S_s the stop
+    planned from the reference state at t0 + T + t_r, S_h = v_h (T + t_r + t_s')."""
+    params, strategy = setups["optimal"]
+    t0 = 2.2
+    res = run(setups, model, "optimal", inputs_at(t0))  # nobody: direction-free radii
+    state = nominal_state(t0 + 0.1)
+    nxt = strategy.solve(*state, 0.2)
+    assert res.zone_stop_time_s == pytest.approx(nxt.stop_time_s)
+    z = res.zones
+    assert z.s_h_m == pytest.approx(1.6 * (0.1 + nxt.stop_time_s))
+    times = np.linspace(t0, t0 + 0.1, 2001)
+    speeds = [
+        np.linalg.norm(model.capsule_points_and_velocities(*nominal_state(t)[:2])[1], axis=-1).max(axis=-1)
+        for t in times
+    ]
+    np.testing.assert_allclose(z.s_r_m, np.trapezoid(np.array(speeds), times, axis=0), atol=1e-4)
+    paper = supervise(inputs_at(t0), with_values(params, PAPER_CHECK), model, strategy, 0.2, clock=no_time)
+    assert np.all(res.zone_radius_m > paper.zone_radius_m)
 
 
 def test_prediction_and_stop_start(setups, model):
@@ -146,7 +186,7 @@ def test_prediction_and_stop_start(setups, model):
 
 def test_person_walking_in_stops_in_first_violating_cycle(setups, model):
     """Test A motion; a person walks toward the robot at 1.2 m/s; the first violating cycle stops."""
-    sup = Supervisor(load("optimal"), model=model, strategy=setups["optimal"][1])
+    sup = DrivenSupervisor(load("optimal"), model=model, strategy=setups["optimal"][1])
     first = None
     outputs = []
     for k in range(90):
@@ -205,12 +245,20 @@ def test_approaches_stop_in_order_of_their_zones(setups, model):
     ],
 )
 def test_unsafe_inputs_fault_with_worst_case_stop(setups, model, changes, text):
-    res = run(setups, model, "optimal", inputs_at(2.2, person_x=4.0, **changes))
+    params, strategy = setups["optimal"]
+    paper = with_values(params, PAPER_CHECK)
+    res = supervise(inputs_at(2.2, person_x=4.0, **changes), paper, model, strategy, 0.4, clock=no_time)
     assert res.decision == DECISION_FAULT and text in res.reason
     assert res.stop_time_s == 0.4
     assert res.stop_trajectory is not None and res.stop_trajectory.stop_time_s == 0.4
     q, _, _ = nominal_state(2.25)
     np.testing.assert_allclose(res.stop_trajectory.q_i, q, atol=1e-9)  # still from the predicted state
+    # the project's default: the fault stop is the strategy's feasible stop (the one the zones assumed)
+    res = run(setups, model, "optimal", inputs_at(2.2, person_x=4.0, **changes))
+    assert res.decision == DECISION_FAULT and text in res.reason
+    assert res.stop_result is not None and res.stop_result.feasible and not res.stop_result.fallback
+    assert res.stop_time_s == res.stop_result.stop_time_s < 0.4
+    np.testing.assert_allclose(res.stop_trajectory.q_i, q, atol=1e-9)
 
 
 def test_skeleton_age_within_two_cycles_is_fine(setups, model):
@@ -218,13 +266,27 @@ def test_skeleton_age_within_two_cycles_is_fine(setups, model):
     assert res.decision == DECISION_CLEAR and res.skeleton_age_s == pytest.approx(0.09)
 
 
-def test_too_few_capsules_is_unknown(setups, model):
+def test_too_few_capsules_is_unknown_without_tracking(setups, model):
+    params, strategy = setups["optimal"]
+    kp, conf = standing_person(4.0)
+    conf[[K["left_elbow"], K["right_elbow"], K["right_wrist"]]] = 0.0
+    inp = inputs_at(2.2, keypoints_m=kp[None], confidence=conf[None], person_ids=np.array([5]))
+    res = supervise(inp, with_values(params, PAPER_CHECK), model, strategy, 0.4, clock=no_time)
+    assert res.decision == DECISION_FAULT and "unknown skeleton: person 5" in res.reason
+    assert res.humans.count == 2 and len(res.dropped) == 4 and res.people == 0
+
+
+def test_unseen_parts_of_a_new_person_are_bounded_by_their_reach(setups, model):
+    params, _ = setups["optimal"]
     kp, conf = standing_person(4.0)
     conf[[K["left_elbow"], K["right_elbow"], K["right_wrist"]]] = 0.0
     inp = inputs_at(2.2, keypoints_m=kp[None], confidence=conf[None], person_ids=np.array([5]))
     res = run(setups, model, "optimal", inp)
-    assert res.decision == DECISION_FAULT and "unknown skeleton: person 5" in res.reason
-    assert res.humans.count == 2 and len(res.dropped) == 4 and res.people == 0
+    assert res.decision == DECISION_CLEAR and res.people == 1
+    assert res.humans.count == 8  # head, trunk seen; the six arm parts as spheres around the neck
+    reach = params.capsules.reach_m() + params.capsules.radii_m()
+    arms = [i for i, n in enumerate(res.humans.names) if n not in ("head", "trunk")]
+    np.testing.assert_allclose(sorted(res.humans.radii_m[arms]), sorted(reach[2:]))
 
 
 def test_missing_reference_falls_back_to_measured_state(setups, model):
@@ -270,17 +332,20 @@ class FallbackStrategy:
 
 def test_strategy_failure_and_fallback_are_faults(setups, model):
     params, strategy = setups["optimal"]
-    res = supervise(inputs_at(2.2, person_x=4.0), params, model, FailingStrategy(), 0.2)
+    res = supervise(inputs_at(2.2, person_x=4.0), params, model, FailingStrategy(), 0.2, clock=no_time)
     assert res.decision == DECISION_FAULT and "solver exploded" in res.reason
     assert res.stop_time_s == 0.4 and res.stop_trajectory is not None
-    res = supervise(inputs_at(2.2, person_x=4.0), params, model, FallbackStrategy(strategy), 0.2)
+    res = supervise(
+        inputs_at(2.2, person_x=4.0), params, model, FallbackStrategy(strategy), 0.2, clock=no_time
+    )
     assert res.decision == DECISION_FAULT and "fell back" in res.reason
 
 
 def test_overrun_is_a_fault(setups, model):
     params, strategy = setups["optimal"]
     ticks = iter(np.arange(0.0, 100.0, 0.1))
-    res = supervise(inputs_at(2.2, person_x=4.0), params, model, strategy, 0.2, clock=lambda: next(ticks))
+    paper = with_values(params, PAPER_CHECK)
+    res = supervise(inputs_at(2.2, person_x=4.0), paper, model, strategy, 0.2, clock=lambda: next(ticks))
     assert res.decision == DECISION_FAULT and "overran" in res.reason and res.stop_time_s == 0.4
 
 
@@ -298,7 +363,7 @@ def test_garbage_never_raises(setups, model, changes):
 
 def test_startup_holds_then_clears_and_resume_hysteresis(setups, model):
     params = load("optimal")
-    sup = Supervisor(params, model=model, strategy=setups["optimal"][1])
+    sup = DrivenSupervisor(params, model=model, strategy=setups["optimal"][1])
     # robot at rest: start-up HOLD for the hold time (0.5 s = 10 cycles after the first), then CLEAR
     names = [sup.step(resting_inputs(0.05 * k)).state_name for k in range(12)]
     assert names[:10] == ["hold"] * 10 and names[10:] == ["clear", "clear"]
@@ -333,9 +398,13 @@ def test_advance_publishes_when_engaged_without_stop_and_moving(setups, model):
 
 def test_prev_stop_time_carried(setups, model):
     params = load("optimal")
-    sup = Supervisor(params, model=model, strategy=setups["optimal"][1])
+    sup = DrivenSupervisor(params, model=model, strategy=setups["optimal"][1])
     assert sup.state.prev_stop_time_s == 0.4
     out = sup.step(inputs_at(2.2, person_x=4.0))
     assert sup.state.prev_stop_time_s == out.result.stop_time_s < 0.4
-    sup.step(inputs_at(2.25, person_x=4.0, skeleton_stamp_s=None))  # fault: strategy not run
+    out = sup.step(inputs_at(2.25, person_x=4.0, skeleton_stamp_s=None))  # a fault: the stop is planned
+    assert sup.state.prev_stop_time_s == out.result.stop_time_s
+    sup = DrivenSupervisor(with_values(params, PAPER_CHECK), model=model, strategy=setups["optimal"][1])
+    out = sup.step(inputs_at(2.2, person_x=4.0))
+    sup.step(inputs_at(2.25, person_x=4.0, skeleton_stamp_s=None))  # paper: fault, strategy not run
     assert sup.state.prev_stop_time_s == out.result.stop_time_s

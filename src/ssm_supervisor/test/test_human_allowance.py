@@ -11,7 +11,7 @@ from ssm_supervisor.zones import ZoneParams, human_allowance_m
 
 def params(**kw) -> ZoneParams:
     base = dict(v_h_m_s=1.6, v_r_m_s=2.0, xi_m=0.0, quadrature_nodes=8, v_h_arm_m_s=2.0,
-                skeleton_age_allowance=True)  # fmt: skip
+                skeleton_age_allowance=True, valid_until_next_cycle=True)  # fmt: skip
     return ZoneParams(**{**base, **kw})
 
 
@@ -19,7 +19,13 @@ def test_arms_get_the_extra_speed_over_t_r_plus_t_s_and_everyone_the_age() -> No
     a = human_allowance_m(params(), HUMAN_CAPSULE_NAMES, 0.05, 0.17, 0.03)
     body = 1.6 * 0.03
     arm = (2.0 - 1.6) * (0.05 + 0.17) + 2.0 * 0.03
-    assert a == pytest.approx([body, body, arm, arm, arm, arm])
+    assert a == pytest.approx([body, body] + [arm] * 6)  # arms and hands at the arm speed
+
+
+def test_each_capsule_grows_by_its_own_age() -> None:
+    ages = np.array([0.0, 0.1, 0.2, 0.0, 0.0, 0.0, 0.0, 0.5])
+    a = human_allowance_m(params(v_h_arm_m_s=1.6), HUMAN_CAPSULE_NAMES, 0.05, 0.17, ages)
+    assert a == pytest.approx(1.6 * ages)
 
 
 def test_paper_setting_gives_no_allowance() -> None:

@@ -4,6 +4,7 @@ import dataclasses
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -49,7 +50,7 @@ def test_stop_time_section_agrees_with_stop_time_defaults(approach):
 
 
 def test_reference_values():
-    """Spot checks against shared/reference/parameters.md."""
+    """Spot checks against docs/parameters.md."""
     p = load()
     assert p.timing.reaction_time_s == 0.05 and p.timing.rate_hz == 20.0
     assert p.zones.v_h_m_s == 1.6 and p.zones.v_r_m_s == 2.0 and p.zones.xi_m == 0.0
@@ -61,12 +62,9 @@ def test_reference_values():
         0.05,
         0.06,
     )
-    assert (c.head_max_length_m, c.trunk_max_length_m, c.upper_arm_max_length_m, c.forearm_max_length_m) == (
-        0.21,
-        0.535,
-        0.355,
-        0.305,
-    )
+    # sanity limits: Drillis-Contini ratio x 2.00 m + 0.05 m (head, trunk, upper arms, forearms)
+    np.testing.assert_allclose(c.max_lengths_m(), [0.286, 0.626, 0.422, 0.422, 0.342, 0.342], atol=1e-12)
+    assert (c.hand_radius_m, c.hands, c.stature_min_m, c.stature_max_m) == (0.05, True, 1.45, 2.0)
     assert p.stop_time.t_s_wc_s == 0.40 and p.timing.skeleton_timeout_cycles == 2
 
 

@@ -14,7 +14,7 @@ from ssm_supervisor.robot_model import (
     load_panda_data,
 )
 
-# Modified (Craig) DH of the Panda, Franka docs (parameters.md): (a, d, alpha) per joint, then the flange.
+# Modified (Craig) DH of the Panda, Franka docs (docs/parameters.md "Franka Emika Panda"): (a, d, alpha) per joint, then the flange.
 MDH = [
     (0.0, 0.333, 0.0),
     (0.0, 0.0, -np.pi / 2),
@@ -74,9 +74,22 @@ def test_limits_table_ii():
         lim.scaled(float("nan"))
 
 
+def test_joint_names_are_the_urdf_arm_chain(model):
+    """JOINT_NAMES are the URDF's revolute joints, a serial chain from the base in that order; the URDF's
+    other joints (the fingers) are the ones the reduced model locks."""
+    import example_robot_data
+
+    full = example_robot_data.load("panda").model
+    revolute = [
+        full.names[j] for j in range(1, full.njoints) if full.joints[j].shortname().startswith("JointModelR")
+    ]
+    assert tuple(revolute) == JOINT_NAMES
+    assert [full.parents[full.getJointId(name)] for name in JOINT_NAMES] == list(range(7))
+    assert set(full.names[1:]) - set(JOINT_NAMES) == {"panda_finger_joint1", "panda_finger_joint2"}
+
+
 def test_names_and_sizes(model):
-    assert JOINT_NAMES == tuple(f"panda_joint{i}" for i in range(1, 8))
-    assert model.joint_names == JOINT_NAMES
+    assert model.joint_names == JOINT_NAMES  # panda.yaml agrees with the URDF's chain
     assert model.nq == 7 and model.model.nq == 7 and model.capsule_count == 4
     assert tuple(model.model.names[1:]) == JOINT_NAMES
 

@@ -12,7 +12,7 @@ from ssm_supervisor.stop_time import (
     make_strategy,
 )
 
-# Waypoints of paper Tables III and IV (shared reference paper_results.json, nominal_task).
+# Waypoints of paper Tables III and IV (src/ssm_bringup/ssm_bringup/data/paper_results.json, nominal_task).
 WAYPOINTS = {
     "A": [
         [-1.846, 0.632, -0.290, -1.626, 0.126, 2.268, -0.036],
@@ -210,12 +210,14 @@ def test_static(strategies, states):
         assert res.stop_time_s == 0.4 and not res.fallback and res.trajectory.stop_time_s == 0.4
 
 
-def test_fallback_when_no_stop_is_feasible(strategies, states):
+def test_fallback_when_no_stop_is_feasible(model, states):
+    """The paper's check (exempt_initial_state false): nothing from a state beyond the scaled limits."""
+    paper = StopTimeParams(exempt_initial_state=False)
     q = states[0][0]
     dq = np.zeros(7)
     dq[4] = 2.2  # within Table II (2.61) but above 0.8 x 2.61 rad/s: no stop meets the scaled limits
     for name in ("optimal_exact", "optimal_ipopt", "linear_search"):
-        res = strategies[name].solve(q, dq, np.zeros(7), 0.2)
+        res = make_strategy(name, model, paper).solve(q, dq, np.zeros(7), 0.2)
         assert res.fallback and res.stop_time_s == 0.4 and not res.feasible
         assert "t_s,wc" in res.reason
         assert res.binding.endswith("joint 5")
@@ -238,3 +240,55 @@ def test_bad_input_raises_invalid_state(strategies, states, name):
     for args in bad:
         with pytest.raises(InvalidStateError):
             strategy.solve(*args)
+
+
+def mid_stop_states(model, strategy, task: str) -> list:
+    """States of stops planned from the peak-speed instants of a task, sampled 10-40 % into the stop (the
+    stop's deceleration peaks there, beyond the 0.8-scaled acceleration limit for the fastest joints)."""
+    out = []
+    for state in task_states(task, 0, 0, times=[1.25, 3.75, 6.25, 8.75]):
+        stop = strategy.solve(*state, 0.4).trajectory
+        for u in (0.1, 0.2, 0.3, 0.4):
+            q, dq, ddq = stop.state(u * stop.stop_time_s)
+            out.append((q, dq, ddq))
+    return out
+
+
+def resume_states(model) -> list:
+    """A resume ramp's state: the robot accelerating at 0.9 x Table II on every joint from a low speed."""
+    q = np.array(WAYPOINTS["A"][1])
+    limits = model.limits
+    return [(q, 0.3 * limits.dq_max * s, 0.9 * limits.ddq_max * s) for s in (1.0, -1.0)]
+
+
+@pytest.mark.parametrize("task", ["A", "B"])
+@pytest.mark.parametrize("name", ["optimal_exact", "linear_search"])
+def test_replanning_from_beyond_the_scaled_limits_is_feasible(model, strategies, task, name):
+    """Mid-stop and mid-resume states exceed 0.8 x Table II; the stop from them is planned (not a t_s,wc
+    fallback), meets the scaled limits wherever t_s can change them, and never exceeds its own start."""
+    strategy = strategies[name]
+    states = mid_stop_states(model, strategies["optimal_exact"], task) + resume_states(model)
+    beyond = 0
+    for q, dq, ddq in states:
+        plain = strategy.checker.ratios(q, dq, ddq, 0.4)
+        beyond += int(plain[[1, 2, 4]].max() > 1.0 or plain[:, 0].max() > 1.0)
+        res = strategy.solve(q, dq, ddq, 0.2)
+        assert res.feasible and not res.fallback, res.reason
+        traj = res.trajectory
+        t = np.linspace(0.0, traj.stop_time_s, 201)
+        _, v, a = traj.state(t)
+        lim = model.limits.scaled(0.8)
+        assert np.all(np.abs(v) <= np.maximum(lim.dq_max, np.abs(dq)) * (1 + 1e-6) + 1e-9)
+        assert np.all(np.abs(a[10:]) <= np.maximum(lim.ddq_max, np.abs(ddq)) * 1.05)
+    assert beyond >= 2  # the sample has states the paper's check cannot plan from
+
+
+def test_replanning_keeps_the_paper_check_within_the_limits(strategies, states):
+    """A state within the scaled limits is planned exactly as before (no relaxation)."""
+    paper = make_strategy(
+        "optimal_exact", strategies["static"].model, StopTimeParams(exempt_initial_state=False)
+    )
+    for state in states[:6]:
+        assert (
+            strategies["optimal_exact"].solve(*state, 0.2).stop_time_s == paper.solve(*state, 0.2).stop_time_s
+        )

@@ -53,7 +53,7 @@ def zones(params, approach, **kw):
 
 
 def test_approach_3_static_radius_is_1_745(params):
-    """parameters.md: r_v + v_h (t_r + t_s,wc) + v_r t_r + v_r t_s,wc + xi = 1.745 m (paper: 1.75 m)."""
+    """docs/parameters.md "Supervisory controller": r_v + v_h (t_r + t_s,wc) + v_r t_r + v_r t_s,wc + xi = 1.745 m (paper: 1.75 m)."""
     p = params
     z = size_zones(
         "static",

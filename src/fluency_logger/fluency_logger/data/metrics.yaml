@@ -1,7 +1,7 @@
 # Defaults of the fluency metrics (fluency_logger.metrics.MetricParams). Sources in the comments.
 
 # R-IDLE: the robot is idle while the norm of its joint velocity vector is below this [rad/s]
-# (paper section 3.5, "below 0.05"; reference/parameters.md "Fluency metrics"). The robot "moves" otherwise
+# (paper section 3.5, "below 0.05"; docs/parameters.md "Fluency metrics"). The robot "moves" otherwise
 # (C-ACT-WS, and the means of stop time and zone radii "while the robot moves").
 idle_speed_rad_s: 0.05
 
@@ -25,7 +25,7 @@ capsule_samples: 5
 
 # Robot workspace for C-ACT-WS: a vertical cylinder about the z axis of panda_link0.
 # radius = Panda maximum reach 0.855 m (Franka datasheet) + robot capsule radius r_v 0.125 m (lab code, see
-# reference/parameters.md) = 0.98 m; from the mounting plane z = 0 (the robot cannot reach below its table)
+# docs/parameters.md "Supervisory controller") = 0.98 m; from the mounting plane z = 0 (the robot cannot reach below its table)
 # to z = 1.5 m (shoulder 0.333 m + reach 0.855 m + r_v 0.125 m = 1.31 m, rounded up).
 # A human is "at least partly inside" when any point of a human capsule (axis point inflated by the capsule
 # radius) is inside the cylinder.
@@ -35,7 +35,7 @@ workspace:
   z_min_m: 0.0
   z_max_m: 1.5
 
-# Human capsules (reference/parameters.md, lab code 2024 revision): end points are means of the listed
+# Human capsules (docs/parameters.md "Capsules", lab code 2024 revision): end points are means of the listed
 # keypoints (COCO-18 names, ssm_supervisor.keypoints); radii in metres.
 human_capsules:
   - {name: head, a: [right_ear, left_ear], b: [right_shoulder, left_shoulder], radius_m: 0.16}

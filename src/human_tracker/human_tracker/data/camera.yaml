@@ -1,5 +1,5 @@
 # RealSense-D435-like camera of the paper's perception system (section 3.2): the color stream at
-# 1280 x 720, 30 fps (as in the authors' lab code, reference parameters.md), with the depth stream
+# 1280 x 720, 30 fps (as in the authors' lab code, docs/parameters.md "Human sensing"), with the depth stream
 # aligned to it (frame camera_color_optical_frame: x right, y down, z forward).
 frame_id: camera_color_optical_frame
 width_px: 1280

@@ -44,7 +44,7 @@ ratios_of_stature:
 # Individual proportions: the arm ratios vary with this relative SD, truncated at +-1.5 SD. The trunk and
 # head ratios are kept as [W]: then the 95th-percentile man (1.855 m) has a trunk (neck -> mid-hip) of
 # 0.534 m and an upper arm of at most 0.353 m, inside the supervisor's segment sanity limits 0.535 / 0.355 m
-# (reference parameters.md), which would otherwise drop a real, tall participant's capsules.
+# (docs/parameters.md "Capsules"), which would otherwise drop a real, tall participant's capsules.
 proportion_sd: 0.015
 proportion_truncate_sd: 1.5
 

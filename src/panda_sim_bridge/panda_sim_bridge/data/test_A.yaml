@@ -1,5 +1,5 @@
 # Nominal task of Test A (Scalera et al., Robotica 2024, Table III; waypoints copied from the project's
-# reference file shared/reference/paper_results.json, "nominal_task.test_A_waypoints").
+# reference file src/ssm_bringup/ssm_bringup/data/paper_results.json, "nominal_task.test_A_waypoints").
 #
 # Task file format (panda_sim_bridge.tasks.load_task), for users adding their own tasks:
 #   name:            task name (string); tasks in this folder are found by name, others by file path

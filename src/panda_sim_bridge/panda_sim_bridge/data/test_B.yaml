@@ -1,5 +1,5 @@
 # Nominal task of Test B (Scalera et al., Robotica 2024, Table IV; waypoints copied from the project's
-# reference file shared/reference/paper_results.json, "nominal_task.test_B_waypoints").
+# reference file src/ssm_bringup/ssm_bringup/data/paper_results.json, "nominal_task.test_B_waypoints").
 # Format: see test_A.yaml.
 name: test_B
 description: Test B, human walking counter-clockwise around the robot's table (paper Fig. 3b)

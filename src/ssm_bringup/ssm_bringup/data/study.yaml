@@ -6,6 +6,7 @@ approaches:
   1: optimal          # optimal scaling of dynamic safety zones (section 2.2.1)
   2: linear_search    # linear search of the stop time (section 2.2.2)
   3: static           # static safety zones, basic ISO/TS 15066 (section 2.2.3)
+  4: speed_scaling    # issue 14: slow down instead of stopping (paper section 5's next step; ssm_supervisor README)
 
 # Tests (section 3.3): the robot's task (panda_sim_bridge task name or YAML file), the human's path
 # (human_tracker floor-plan path name) and the approaches each participant runs.
@@ -32,4 +33,7 @@ run:
   mode: kinematic           # panda_sim_bridge arm: kinematic (measured = commanded) or dynamic
   max_time_s: 300.0         # a run that has not finished by then is stopped and reported as not completed
   clearance_period_s: 0.01  # the fine contact / clearance check (10 ms, finer than the 20 Hz supervisor)
-  camera: false             # true: skeletons through human_tracker's simulated camera pipeline
+  camera: true              # skeletons through human_tracker's simulated camera pipeline (issue 13); false: true keypoints
+  # Z_d of ISO/TS 15066 (position uncertainty of the sensor, part of xi = C + Z_d + Z_r) for camera runs:
+  # the p99 keypoint error of the camera pipeline at Test A distances, 0.28 m (measured, ssm_bringup README)
+  camera_position_uncertainty_m: 0.28

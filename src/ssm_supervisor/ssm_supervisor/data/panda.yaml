@@ -1,5 +1,5 @@
 # Franka Emika Panda: limits, capsule frames, inertials and friction for ssm_supervisor.robot_model.
-# Every number cites its source (see shared reference parameters.md of the project).
+# Every number cites its source (docs/parameters.md, "Franka Emika Panda").
 
 joint_names: [panda_joint1, panda_joint2, panda_joint3, panda_joint4, panda_joint5, panda_joint6, panda_joint7]
 
@@ -14,7 +14,7 @@ limits:
   tau_max: [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]
   dtau_max: [1000.0, 1000.0, 1000.0, 1000.0, 1000.0, 1000.0, 1000.0]
 
-# Robot capsules (lab code of the authors, 2023 tree; parameters.md "Capsules"), as extra Pinocchio
+# Robot capsules (lab code of the authors, 2023 tree; docs/parameters.md "Capsules"), as extra Pinocchio
 # operational frames: end point = parent_frame placement * translation (translation in the parent frame) [m].
 # 1 base column: panda_link0 origin -> (0, 0, 0.333) (panda_link1 origin, fixed in the base)
 # 2 upper arm: panda_link2 origin (shoulder) -> panda_link4 origin (elbow)
@@ -53,7 +53,7 @@ gaz_inertials:
     - [1.964e-3, 1.09e-4, -1.158e-3, 4.354e-3, 3.41e-4, 5.433e-3]
     - [1.2516e-2, -4.28e-4, -1.196e-3, 1.0027e-2, -7.41e-4, 4.815e-3]
 
-# Gravity [m/s^2] (lab code: 9.81, parameters.md "torques").
+# Gravity [m/s^2] (lab code: 9.81, docs/parameters.md "Supervisory controller", "torques").
 gravity_m_s2: 9.81
 
 friction:

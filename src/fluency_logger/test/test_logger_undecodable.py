@@ -1,0 +1,86 @@
+"""A bag with undecodable messages (corrupted by a publisher): skipped, counted, metrics from the rest."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+from fluency_logger.bag_reader import read_bag
+from fluency_logger.bag_writer import BagWriter
+from fluency_logger.metrics import compute_metrics
+from fluency_logger.metrics_cli import main
+
+sys.path.insert(0, str(Path(__file__).parent))
+import logger_messages as lm
+
+T0 = 1_700_000_000_000_000_000
+MS = 1_000_000
+PERSON = ([(2.0, 0.0, 1.0 + 0.01 * k) for k in range(18)], [1.0] * 18)
+
+
+def _corrupted_bag(folder: Path, corrupt: bool = True) -> None:
+    """10 s run (as test_logger_cli_plots): moves at 0.5 rad/s except [4, 6) s, done at 10 s; with
+    ``corrupt``, undecodable messages among the good ones: 2 JointStates (truncated, a huge declared name
+    count), 1 Skeletons, 1 SafetyStatus, 1 TaskStatus."""
+    with BagWriter(folder, run_metadata={"approach": "optimal"}) as bag:
+        js = bag.add_topic("/joint_states", "sensor_msgs/msg/JointState")
+        sk = bag.add_topic("/human/skeletons", "ssm_interfaces/msg/Skeletons")
+        st = bag.add_topic("/ssm/status", "ssm_interfaces/msg/SafetyStatus")
+        ts = bag.add_topic("/panda/task_status", "ssm_interfaces/msg/TaskStatus")
+        for i in range(0, 10_001, 2):
+            stamp = T0 + i * MS
+            t = i * 1e-3
+            speed = 0.0 if 4.0 <= t < 6.0 or t >= 10.0 else 0.5
+            bag.write(js, lm.joint_state(stamp, [0] * 7, [speed] + [0] * 6), stamp)
+            if i % 50 == 0:
+                bag.write(st, lm.safety_status(stamp, min_clearance_m=0.3), stamp)
+            if i % 34 == 0:
+                bag.write(sk, lm.skeletons(stamp, [(1, *PERSON)]), stamp)
+            if i % 20 == 0:
+                done = t >= 10.0
+                bag.write(ts, lm.task_status(stamp, elapsed_s=t, done=done, state=4 * done), stamp)
+            if corrupt and i == 5000:
+                good = lm.joint_state(stamp, [0] * 7, [0] * 7)
+                bag.write(js, good[:23], stamp)  # truncated
+                bag.write(js, good[:20] + b"\xff\xff\xff\x7f" + good[24:], stamp)  # 2^31 joint names
+                bag.write(sk, lm.skeletons(stamp, [(1, *PERSON)])[:40], stamp)
+                bag.write(st, lm.safety_status(stamp)[:30], stamp)
+                bag.write(ts, b"\x00\x01\x00\x00\x01", stamp)
+
+
+EXPECTED = {"/joint_states": 2, "/human/skeletons": 1, "/ssm/status": 1, "/panda/task_status": 1}
+
+
+def test_undecodable_messages_are_skipped_and_counted_per_topic(tmp_path: Path) -> None:
+    _corrupted_bag(tmp_path / "bad")
+    _corrupted_bag(tmp_path / "good", corrupt=False)
+    bad, good = read_bag(tmp_path / "bad"), read_bag(tmp_path / "good")
+    assert bad.undecodable == EXPECTED and good.undecodable == {}
+    assert bad.topics["/joint_states"][1] == len(good.joints) + 2  # the bag holds them; the trace does not
+    for name in ("joints", "human", "safety", "task"):
+        assert len(getattr(bad, name)) == len(getattr(good, name)), name
+    assert (bad.joints.t_s == good.joints.t_s).all()
+    metrics, reference = compute_metrics(bad).as_dict(), compute_metrics(good).as_dict()
+    assert metrics["undecodable_messages"] == EXPECTED
+    assert any("undecodable messages skipped (1 on /human/skeletons" in n for n in metrics["notes"])
+    for key in ("t_time_s", "r_idle_pct", "c_act_ws_pct", "r_stops", "min_clearance_m", "completed"):
+        assert metrics[key] == pytest.approx(reference[key]), key
+
+
+def test_cli_reports_the_skipped_messages_and_prints_the_metrics(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    _corrupted_bag(tmp_path / "bad")
+    out = tmp_path / "m.json"
+    assert main([str(tmp_path / "bad"), "--json", str(out), "--csv", str(tmp_path / "m.csv")]) == 0
+    captured = capsys.readouterr()
+    header, row = captured.out.splitlines()[:2]
+    assert "skipped" in header and row.split()[-1] == "5"
+    assert "undecodable messages skipped" in captured.err and "2 on /joint_states" in captured.err
+    (metrics,) = json.loads(out.read_text())
+    assert metrics["undecodable_messages"] == EXPECTED and metrics["undecodable_total"] == 5
+    assert metrics["t_time_s"] == pytest.approx(10.0, abs=1e-6)
+    assert "/joint_states=2" in (tmp_path / "m.csv").read_text()

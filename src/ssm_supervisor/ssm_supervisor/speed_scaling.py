@@ -1,0 +1,280 @@
+"""Approach 4, ``speed_scaling``: slow down instead of stopping (issue 14; paper section 5, ISO/TS 15066 SSM).
+
+The executor follows the task's path at a rate alpha in [0, 1] (``time_scaling``). Each cycle at t0 this
+module commands the largest override alpha, applied from t0 + t_r, for which Approach 1's check with the
+zones valid until the next cycle passes on the motion the executor will then command:
+
+- the candidate's reference: the executor's planned rate (``PathPreview.schedule``) re-targeted to alpha at
+  t0 + t_r by the executor's own law (``time_scaling.retarget``), on the nominal path q_n(s):
+  q = q_n(s(t)), dq = q_n' alpha(t), ddq = q_n'' alpha(t)^2 + q_n' alpha_dot(t);
+- on it, ``cycle.supervise`` with Approach 1 (``optimal``, exact solver): this cycle's stop from the state at
+  t0 + t_r (the same for every candidate: alpha acts from t0 + t_r on), the stop the next cycle would plan
+  from the state at t0 + L (L = T + t_r, ``SupervisorParams.lead_time_s``) with its smallest feasible t_s',
+  S_r = the capsules' motion along the candidate over [t0, t0 + L], S_s = the projected eq. (4) integral of
+  that stop, S_h = v_h (L + t_s'), the hands and the arm and age allowances (``zones``).
+
+So alpha enters S_r through the speeds along the slower motion (S_r ~ alpha v_s L when alpha is steady) and
+S_s through the slower state at t0 + L (dq = alpha q_n', so a shorter feasible t_s' and a smaller integral,
+roughly alpha^2 for the distance travelled while stopping).
+
+Search (exact enough, and cheap in the common cases): a candidate passes when (a) Approach 1's check on its
+motion passes and (b) the slow-down option does (alpha_min commanded by the next cycle, checked with the lead
+time extended to when alpha_min is reached; ``_CandidateCheck``). With a the override of the last cycle,
+first a_up = min(a + raise_step, alpha_max) (taken only once candidates above a have passed for
+``raise_hold_time_s`` without interruption: the hysteresis of the resume gate), then a itself, then
+alpha_min; if alpha_min fails (b), the slowest alpha is sent if it passes (a), else the decision is the stop
+of Approaches 1-3 (this cycle's stop, published by ``cycle.advance``). Otherwise ``bisection_steps``
+bisection steps on [alpha_min, a] with (b), and (a) once at the result (alpha_min if it fails there). The
+result errs on the safe side by at most (a - alpha_min) / 2^steps (1/16 with the defaults): a slightly
+slower robot, never an unchecked one; every alpha commanded is one whose checks passed. The bisection stops
+early after ``SEARCH_BUDGET_SHARE`` of the cycle budget on the wall clock (never with a driven clock).
+
+When the task is not running (stopping, stopped, resuming: no preview), the cycle is Approach 1's on the
+executor's reference, and the override is alpha_max (the resume ramp ends at the nominal rate).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, fields, replace
+
+import numpy as np
+
+from ssm_supervisor.params import SupervisorParams
+from ssm_supervisor.reference import ReferenceWindow
+from ssm_supervisor.time_scaling import AlphaTransition, retarget
+
+REFERENCE_STEP_S = 0.005  # samples of a candidate's reference, as the executor's window (5 ms)
+# The bisection stops after this share of timing.cycle_budget_s (the rest of the cycle and its publishing get
+# the other half, as the budget's own split of t_r); the result is the largest alpha that passed so far.
+SEARCH_BUDGET_SHARE = 0.5
+
+
+@dataclass(frozen=True)
+class PathPreview:
+    """What the executor plans (in-process: ``RobotSim.scaling_preview`` and the task): ``schedule`` its rate
+    from at most t0 on, ``path(s) -> (q, dq/ds, d2q/ds2)`` each (n, 7), the nominal path at nominal times s."""
+
+    schedule: AlphaTransition
+    path: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+def candidate_reference(
+    preview: PathPreview, schedule: AlphaTransition, t0_s: float, horizon_s: float
+) -> ReferenceWindow:
+    """The executor's reference at the rate ``schedule``: samples every 5 ms over [t0, t0 + horizon] of
+    q = q_n(s), dq = q_n' alpha, ddq = q_n'' alpha^2 + q_n' alpha_dot."""
+    n = int(np.ceil(horizon_s / REFERENCE_STEP_S)) + 1
+    times = t0_s + REFERENCE_STEP_S * np.arange(n)
+    s = schedule.path_time(times)
+    a, ad, _ = schedule.state(times)
+    q, q1, q2 = preview.path(s)
+    a, ad = np.asarray(a)[:, None], np.asarray(ad)[:, None]
+    return ReferenceWindow(times, q, q1 * a, q2 * a * a + q1 * ad)
+
+
+@dataclass(frozen=True)
+class _LongerLead(SupervisorParams):
+    """The parameters with the zones' lead time L extended by ``extra_lead_s`` (the slow-down option)."""
+
+    extra_lead_s: float = 0.0
+
+    @property
+    def lead_time_s(self) -> float:
+        return super().lead_time_s + self.extra_lead_s
+
+
+def with_extra_lead(params: SupervisorParams, extra_lead_s: float) -> SupervisorParams:
+    """``params`` whose ``lead_time_s`` is longer by ``extra_lead_s`` (everything else unchanged)."""
+    values = {f.name: getattr(params, f.name) for f in fields(SupervisorParams)}
+    return _LongerLead(**values, extra_lead_s=float(extra_lead_s))
+
+
+class _CachedStrategy:
+    """The stop-time strategy with its last solves remembered: this cycle's stop from t0 + t_r is the same
+    for every candidate (same state), so it is solved once per cycle."""
+
+    def __init__(self, strategy):
+        self.strategy = strategy
+        self._cache: dict = {}
+
+    def solve(self, q_i, dq_i, ddq_i, prev_t_s):
+        key = tuple(np.asarray(x, dtype=float).tobytes() for x in (q_i, dq_i, ddq_i)) + (float(prev_t_s),)
+        if key not in self._cache:
+            if len(self._cache) > 32:
+                self._cache.clear()
+            self._cache[key] = self.strategy.solve(q_i, dq_i, ddq_i, prev_t_s)
+        return self._cache[key]
+
+
+@dataclass
+class SpeedScaler:
+    """The override between cycles (last alpha, since when a higher one passes) and the search."""
+
+    params: SupervisorParams  # approach "speed_scaling"
+    alpha: float = 1.0
+    passing_since_s: float | None = None
+    checks: int = 0  # cycle checks run in the last cycle (benchmark)
+    _clock: Callable[[], float] = time.perf_counter  # the cycle's clock and its start (search budget)
+    _start: float = 0.0
+
+    def supervise(self, inputs, model, strategy, prev_stop_time_s, clock=time.perf_counter, tracks=None):
+        """One cycle (module docstring): the CycleResult of the chosen alpha, with ``speed_override`` set."""
+        from ssm_supervisor.cycle import DECISION_CLEAR, DECISION_FAULT, DECISION_STOP, supervise
+
+        p, sp = self.params, self.params.speed_scaling
+        start = clock()
+        self._clock, self._start = clock, start
+        base = replace(p, approach="optimal")
+        cached = _CachedStrategy(strategy)
+        self.checks = 0
+
+        def run(reference, params):
+            self.checks += 1
+            inp = inputs if reference is None else replace(inputs, reference=reference)
+            return supervise(inp, params, model, cached, prev_stop_time_s, lambda: 0.0, tracks)
+
+        if getattr(inputs, "path_preview", None) is None:
+            result = run(None, base)
+            alpha = sp.alpha_max if result.decision == DECISION_CLEAR else sp.alpha_min
+            self.passing_since_s = None
+        else:
+            try:
+                check = _CandidateCheck(inputs, base, sp, run, DECISION_CLEAR)
+                alpha, result = self._search(check, float(inputs.t0_s), DECISION_CLEAR, DECISION_FAULT)
+            except Exception as exc:  # never raise (as supervise): the slowest override, Approach 1's check
+                result = run(None, base)
+                note = f"speed scaling failed ({type(exc).__name__}: {exc}): override {sp.alpha_min:g}"
+                result = replace(result, reasons=(note,) + result.reasons)
+                alpha, self.passing_since_s = sp.alpha_min, None
+        reasons, decision = result.reasons, result.decision
+        if decision == DECISION_STOP and self._held_at_rest(inputs):
+            decision = DECISION_CLEAR
+            reasons = (f"held at rest by speed override {sp.alpha_min:g} (no stop needed)",) + reasons
+        elapsed = clock() - start
+        if elapsed > p.timing.cycle_budget_s:
+            budget = p.timing.cycle_budget_s
+            reasons = (f"cycle overran its budget: {elapsed * 1e3:.1f} ms > {budget * 1e3:.1f} ms",) + reasons
+            decision = DECISION_FAULT
+        if decision != DECISION_CLEAR:
+            alpha = sp.alpha_min
+        self.alpha = alpha
+        return replace(
+            result,
+            decision=decision,
+            reasons=reasons + (f"speed override {alpha:.3f} ({self.checks} check(s))",),
+            approach=p.approach,
+            cycle_time_s=elapsed,
+            speed_override=float(alpha),
+        )
+
+    def _held_at_rest(self, inputs) -> bool:
+        """The robot rests on the path at override 0 and stays there whatever this cycle commands until a later
+        check passes: its schedule is at alpha = 0 with no rate change left, and the measured speed is at
+        rest (``resume.rest_speed_rad_s``). A zone violation then needs no stop trajectory (the override holds
+        it: "slow down instead of stopping"); faults still stop."""
+        preview = getattr(inputs, "path_preview", None)
+        if preview is None or self.params.speed_scaling.alpha_min != 0.0:
+            return False
+        schedule, t0 = preview.schedule, float(inputs.t0_s)
+        state = np.abs(np.asarray(schedule.state(t0), dtype=float))
+        resting = schedule.target == 0.0 and t0 >= schedule.t_end_s - 1e-9 and not state.any()
+        try:
+            dq = np.asarray(inputs.dq_rad_s, dtype=float)
+            still = bool(np.isfinite(dq).all() and np.linalg.norm(dq) < self.params.resume.rest_speed_rad_s)
+        except (TypeError, ValueError):
+            still = False
+        return bool(resting and still)
+
+    def _search(self, check, t0: float, clear: str, fault: str):
+        """(alpha, result) of the module docstring's search."""
+        sp = self.params.speed_scaling
+        prev = min(max(self.alpha, sp.alpha_min), sp.alpha_max)
+        up = min(prev + sp.raise_step, sp.alpha_max)
+        if up > prev:
+            r_up = check(up)
+            if r_up.decision == clear:
+                since = self.passing_since_s = (
+                    self.passing_since_s if self.passing_since_s is not None else t0
+                )
+                if t0 - since >= sp.raise_hold_time_s - 1e-9:
+                    return up, r_up
+            else:
+                self.passing_since_s = None
+                if r_up.decision == fault:
+                    return sp.alpha_min, r_up
+        r_prev = check(prev)
+        if r_prev.decision == clear:
+            return prev, r_prev
+        self.passing_since_s = None
+        if r_prev.decision == fault:
+            return sp.alpha_min, r_prev
+        lo, r_lo = sp.alpha_min, r_prev if prev <= sp.alpha_min else check(sp.alpha_min)
+        if r_lo.decision != clear:  # clear: the slowest without the slow-down option; else the stop
+            return sp.alpha_min, check.safety_only(sp.alpha_min)
+        hi, best = prev, None  # bisection on (b) alone; (a) once, at the result (else alpha_min, checked)
+        for _ in range(sp.bisection_steps):
+            if self.over_search_budget():
+                break  # keep the largest alpha that passed (always on the safe side)
+            mid = 0.5 * (lo + hi)
+            if check.option(mid).decision == clear:
+                lo, best = mid, mid
+            else:
+                hi = mid
+        if best is not None:
+            r_best = check.safety_only(best)
+            if r_best.decision == clear:
+                return best, r_best
+        return sp.alpha_min, r_lo
+
+    def over_search_budget(self) -> bool:
+        """The search has used ``SEARCH_BUDGET_SHARE`` of ``timing.cycle_budget_s`` (wall clock of the
+        cycle's ``clock``; never with the driven clocks of tests and batch runs)."""
+        return self._clock() - self._start > SEARCH_BUDGET_SHARE * self.params.timing.cycle_budget_s
+
+
+class _CandidateCheck:
+    """check(alpha): a candidate override commanded at t0 + t_r passes when both pass (module docstring):
+
+    (a) the next-cycle check: Approach 1 with zones valid until the next cycle on the candidate's motion;
+    (b) the slow-down option: the same motion, then alpha_min commanded by the next cycle at t0 + T + t_r,
+        checked with the lead time extended to when alpha_min is reached (L + D_b).
+    (b) first (it is the stricter one); with nobody in view (a) cannot fail where (b) passed (the inputs and
+    this cycle's stop are the same), so it is skipped.
+    """
+
+    def __init__(self, inputs, base, sp, run, clear: str):
+        self.inputs, self.base, self.sp, self.run, self.clear = inputs, base, sp, run, clear
+        self.t0 = float(inputs.t0_s)
+        self.t_apply = self.t0 + base.timing.reaction_time_s
+        self.t_next = self.t_apply + base.timing.period_s  # the next cycle's command takes effect
+
+    def _schedule(self, alpha: float):
+        return retarget(self.inputs.path_preview.schedule, self.t_apply, alpha, self.sp.limits)
+
+    def safety_only(self, alpha: float):
+        """(a) alone."""
+        lead = self.base.lead_time_s
+        ref = candidate_reference(
+            self.inputs.path_preview, self._schedule(alpha), self.t0, lead + 2 * REFERENCE_STEP_S
+        )
+        return self.run(ref, self.base)
+
+    def __call__(self, alpha: float):
+        """(b), then (a) where (b) passed and people are in view."""
+        r_b = self.option(alpha)
+        if r_b.decision != self.clear or r_b.humans.count == 0:
+            return r_b
+        return self.safety_only(alpha)
+
+    def option(self, alpha: float):
+        """(b) alone: the slow-down option."""
+        slow = retarget(self._schedule(alpha), self.t_next, self.sp.alpha_min, self.sp.limits)
+        reached = max(slow.t_end_s, self.t_next)  # alpha_min reached (the next cycle's slow-down is over)
+        extra = max(reached - self.t0 - self.base.lead_time_s, 0.0)
+        horizon = self.base.lead_time_s + extra + 2 * REFERENCE_STEP_S
+        return self.run(
+            candidate_reference(self.inputs.path_preview, slow, self.t0, horizon),
+            with_extra_lead(self.base, extra),
+        )

@@ -1,0 +1,200 @@
+"""Path-time scaling with a speed override alpha (issue 14): the one law the executor and the supervisor share.
+
+The task's path q_n(s) is followed at the path-time rate alpha = ds/dt in [0, 1] (alpha = 1: the nominal
+trajectory). With ' = d/ds of the path and dots = d/dt:
+
+    dq = q' alpha,   ddq = q'' alpha^2 + q' alpha_dot,
+    dddq = q''' alpha^3 + 3 q'' alpha alpha_dot + q' alpha_ddot
+
+A new target alpha_1 commanded at t_c starts an ``AlphaTransition``: the quintic in time from the current
+(alpha, alpha_dot, alpha_ddot) at t_c to (alpha_1, 0, 0) over a duration D (``quintic.quintic_coefficients``),
+so alpha, alpha_dot and alpha_ddot are continuous (the joint acceleration is, and the jerk is bounded). D is
+the smallest of D_0 1.25^k (k = 0, 1, ...) for which the transition keeps |alpha_dot| <= ``rate_max_1_s``,
+|alpha_ddot| <= ``accel_max_1_s2`` and 0 <= alpha <= 1 at its exact extrema (roots of the derivative
+polynomials), with D_0 = max(15 |h| / (8 rate_max), sqrt(10 |h| / (sqrt(3) accel_max)), ``MIN_DURATION_S``),
+h = alpha_1 - alpha: the peak rate and acceleration of a rest-to-rest quintic (``panda_sim_bridge.tasks``).
+If no D up to ``MAX_DURATION_S`` does (a transition still under way that cannot be redirected within the
+bounds), the current transition goes on unchanged: always within the bounds, as it was planned so. The
+supervisor predicts the executor with this same function, so a candidate override is checked on exactly
+the motion the executor will command.
+
+The path time is the exact integral of the polynomial: s(t) = s_c + sum_k p_k (t - t_c)^(k + 1) / (k + 1)
+while the transition runs, then s(t_c + D) + alpha_1 (t - t_c - D).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ssm_supervisor.quintic import quintic_coefficients
+
+MIN_DURATION_S = 0.01  # shortest transition: 10 executor periods of 1 ms (numerical floor, no limit binds)
+MAX_DURATION_S = 10.0  # longest transition tried before the current one is kept (as retiming.plan_resume)
+GROWTH = 1.25  # duration sequence D_0 1.25^k (as retiming.plan_resume)
+TOLERANCE = 1e-9  # on the bounds (floating point)
+
+
+@dataclass(frozen=True)
+class ScalingLimits:
+    """Bounds of the override's own motion: |d alpha / dt| [1/s] and |d2 alpha / dt2| [1/s^2]."""
+
+    rate_max_1_s: float
+    accel_max_1_s2: float
+
+    def __post_init__(self):
+        for name in ("rate_max_1_s", "accel_max_1_s2"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name} must be > 0 and finite, got {value!r}")
+
+
+@dataclass(frozen=True)
+class AlphaTransition:
+    """alpha(t) from ``t_start_s``: the polynomial ``coeffs`` (6,) in (t - t_start) for ``duration_s``, then
+    the constant ``target``; ``s_start_s`` the path (nominal) time at ``t_start_s``. ``previous``: the schedule
+    before ``t_start_s`` (one level, for a preview taken before a pending command starts; None: the start
+    state holds before the start)."""
+
+    t_start_s: float
+    s_start_s: float
+    coeffs: np.ndarray
+    duration_s: float
+    target: float
+    previous: AlphaTransition | None = None
+
+    @classmethod
+    def constant(cls, t_start_s: float, s_start_s: float, alpha: float) -> AlphaTransition:
+        """alpha held at ``alpha`` from ``t_start_s`` (no transition)."""
+        c = np.zeros(6)
+        c[0] = float(alpha)
+        return cls(float(t_start_s), float(s_start_s), c, 0.0, float(alpha))
+
+    @property
+    def t_end_s(self) -> float:
+        return self.t_start_s + self.duration_s
+
+    def state(self, t_s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(alpha, d alpha/dt, d2 alpha/dt2) at times ``t_s`` (array or scalar; before the start: the start)."""
+        tau = np.clip(np.asarray(t_s, dtype=float) - self.t_start_s, 0.0, self.duration_s)
+        after = np.asarray(t_s, dtype=float) >= self.t_end_s
+        c = self.coeffs
+        a = np.polyval(c[::-1], tau)
+        ad = np.polyval((c[1:] * np.arange(1, 6))[::-1], tau)
+        add = np.polyval((c[2:] * np.array([2.0, 6.0, 12.0, 20.0]))[::-1], tau)
+        a, ad, add = np.where(after, self.target, a), np.where(after, 0.0, ad), np.where(after, 0.0, add)
+        if self.previous is not None:
+            before = np.asarray(t_s, dtype=float) < self.t_start_s
+            if np.any(before):
+                pa, pad, padd = self.previous.state(t_s)
+                a, ad, add = np.where(before, pa, a), np.where(before, pad, ad), np.where(before, padd, add)
+        return a, ad, add
+
+    def path_time(self, t_s) -> np.ndarray:
+        """s(t): the exact integral of alpha from ``t_start_s`` (module docstring)."""
+        t = np.asarray(t_s, dtype=float)
+        tau = np.clip(t - self.t_start_s, 0.0, self.duration_s)
+        integral = self.coeffs / np.arange(1, 7)  # coefficients of tau^1 .. tau^6
+        s = self.s_start_s + tau * np.polyval(integral[::-1], tau)
+        s = s + self.target * np.maximum(t - self.t_end_s, 0.0)
+        if np.any(t < self.t_start_s):  # before the start: the previous schedule, else the start rate
+            early = self.s_start_s + self.coeffs[0] * (t - self.t_start_s)
+            s = np.where(t < self.t_start_s, self.previous.path_time(t) if self.previous else early, s)
+        return s
+
+    def time_to_reach(self, s_target: float) -> float:
+        """The first time at which s reaches ``s_target`` (inf if never; s is non-decreasing, alpha >= 0)."""
+        if self.path_time(self.t_start_s) >= s_target:
+            return self.t_start_s
+        s_end = float(self.path_time(self.t_end_s))
+        if s_end < s_target:
+            return math.inf if self.target <= 0.0 else self.t_end_s + (s_target - s_end) / self.target
+        lo, hi = self.t_start_s, self.t_end_s
+        for _ in range(60):  # bisection to below 1e-15 s of a <= 10 s transition
+            mid = 0.5 * (lo + hi)
+            if self.path_time(mid) < s_target:
+                lo = mid
+            else:
+                hi = mid
+        return hi
+
+
+def _extreme_abs(coeffs: np.ndarray, duration_s: float) -> float:
+    """max |p(tau)| over [0, D] of the polynomial ``coeffs`` (ascending), at the ends or a root of p'."""
+    c = np.trim_zeros(np.asarray(coeffs, dtype=float), "b")
+    if c.size == 0:
+        return 0.0
+    points = [0.0, duration_s]
+    if c.size > 2:
+        roots = np.roots((c[1:] * np.arange(1, c.size))[::-1])
+        points += [r.real for r in roots if abs(r.imag) < 1e-9 and 0.0 < r.real < duration_s]
+    return float(np.max(np.abs(np.polyval(c[::-1], np.array(points)))))
+
+
+def _range(coeffs: np.ndarray, duration_s: float) -> tuple[float, float]:
+    """(min, max) of alpha over [0, D]."""
+    c = np.asarray(coeffs, dtype=float)
+    points = [0.0, duration_s]
+    roots = np.roots((c[1:] * np.arange(1, 6))[::-1]) if np.any(c[1:]) else []
+    points += [r.real for r in roots if abs(r.imag) < 1e-9 and 0.0 < r.real < duration_s]
+    values = np.polyval(c[::-1], np.array(points))
+    return float(values.min()), float(values.max())
+
+
+def within_limits(coeffs: np.ndarray, duration_s: float, limits: ScalingLimits) -> bool:
+    """The transition keeps 0 <= alpha <= 1, |alpha_dot| <= rate_max, |alpha_ddot| <= accel_max (exact)."""
+    c = np.asarray(coeffs, dtype=float)
+    lo, hi = _range(c, duration_s)
+    rate = _extreme_abs(c[1:] * np.arange(1, 6), duration_s)
+    accel = _extreme_abs(c[2:] * np.array([2.0, 6.0, 12.0, 20.0]), duration_s)
+    return (
+        lo >= -TOLERANCE
+        and hi <= 1.0 + TOLERANCE
+        and rate <= limits.rate_max_1_s * (1.0 + TOLERANCE)
+        and accel <= limits.accel_max_1_s2 * (1.0 + TOLERANCE)
+    )
+
+
+def first_duration_s(h: float, limits: ScalingLimits) -> float:
+    """D_0 = max(15 |h| / (8 rate_max), sqrt(10 |h| / (sqrt(3) accel_max)), MIN_DURATION_S)."""
+    h = abs(float(h))
+    return max(
+        15.0 * h / (8.0 * limits.rate_max_1_s),
+        math.sqrt(10.0 * h / (math.sqrt(3.0) * limits.accel_max_1_s2)),
+        MIN_DURATION_S,
+    )
+
+
+def retarget(current: AlphaTransition, t_s: float, target: float, limits: ScalingLimits) -> AlphaTransition:
+    """The schedule after commanding ``target`` (clipped to [0, 1]) at ``t_s`` (module docstring)."""
+    target = min(max(float(target), 0.0), 1.0)
+    a, ad, add = (float(x) for x in current.state(t_s))
+    s = float(current.path_time(t_s))
+    if abs(target - a) < TOLERANCE and abs(ad) < TOLERANCE and abs(add) < TOLERANCE:
+        return replace(AlphaTransition.constant(t_s, s, target), previous=replace(current, previous=None))
+    if t_s < current.t_end_s and abs(current.target - target) < TOLERANCE:
+        return current  # the same target while under way: the planned transition goes on
+    duration = first_duration_s(target - a, limits)
+    while duration <= MAX_DURATION_S:
+        c = quintic_coefficients(a, ad, add, target, 0.0, 0.0, duration)
+        if within_limits(c, duration, limits):
+            return AlphaTransition(float(t_s), s, c, duration, target, replace(current, previous=None))
+        duration *= GROWTH
+    return current
+
+
+def clamp_override(value) -> tuple[float, str]:
+    """A commanded override as a valid alpha and why it was changed ("" if it was valid): NaN or not a
+    number -> 0 (stop), outside [0, 1] -> the nearer bound (issue 14, "Bad input")."""
+    try:
+        alpha = float(value)
+    except (TypeError, ValueError):
+        return 0.0, f"speed override {value!r} is not a number: clamped to 0 (stop)"
+    if math.isnan(alpha):
+        return 0.0, "speed override NaN: clamped to 0 (stop)"
+    if alpha < 0.0 or alpha > 1.0:
+        clipped = min(max(alpha, 0.0), 1.0)
+        return clipped, f"speed override {alpha!r} outside [0, 1]: clamped to {clipped:g}"
+    return alpha, ""
