@@ -90,7 +90,10 @@ def test_no_human_task_takes_its_nominal_time(tmp_path) -> None:
     assert metrics.r_stops == 0 and arrays.stops is None or len(arrays.stops) == 0
 
 
-@pytest.mark.parametrize("approach", ["optimal", "linear_search", "static"])
+# Approach 3 is not here: its static zones plus the arms' 3.2 m/s allowance (about 2.7 m for an arm) hold the
+# robot while a participant paces Test A's path, so the task does not end within the test's time limit (the
+# in-process study measures it: src/ssm_bringup/README.md, "Study"); its zone radius is tested in-process.
+@pytest.mark.parametrize("approach", ["optimal", "linear_search"])
 def test_participant_walking_test_a_stops_and_resumes_without_contact(tmp_path, approach) -> None:
     report, arrays = cell(tmp_path, approach, approach=approach, participant=7)
     metrics = compute_metrics(arrays)
@@ -104,9 +107,6 @@ def test_participant_walking_test_a_stops_and_resumes_without_contact(tmp_path, 
     assert len(stops) == len(requested) >= 1
     assert np.allclose(np.asarray(stops.start_s) - requested, T_R_S, atol=1e-6)
     assert int(arrays.task.late_stops[-1]) == 0
-    if approach == "static":
-        radii = np.asarray(safety.zone_radius_m)
-        assert np.allclose(radii[np.isfinite(radii).all(axis=1)], 1.745, atol=1e-9)
 
 
 def test_supervisor_killed_robot_rests_within_t_r_plus_t_s_wc(tmp_path, processes) -> None:

@@ -21,7 +21,7 @@ supervisor:
       v_r_m_s: 2.0                # robot max speed (Approaches 2, 3): lab code max_robot_speed = 2
       xi_m: 0.0                   # xi = C + Z_d + Z_r: lab code csi = 0
       quadrature_nodes: 8         # proposed: Gauss-Legendre nodes of the S_s integrals, 4 + 4 split at t_s / 3 (README)
-      v_h_arm_m_s: 2.0            # proposed (safety): arms approach faster than v_h; ISO 13855 K = 2000 mm/s (README)
+      v_h_arm_m_s: 3.2            # proposed (safety): arms and hands: the walkers' hand tips reach 3.2 m/s in arm swing (measured, README); ISO 13855 K = 2.0
       skeleton_age_allowance: true  # proposed (safety): the human may have moved for the skeleton age (README)
       valid_until_next_cycle: true  # proposed (safety): zones hold until the next cycle can stop the robot, ISO 13855 T (README); false: Table I
     capsules:

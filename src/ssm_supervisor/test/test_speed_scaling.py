@@ -103,7 +103,7 @@ def test_far_person_full_speed(params, model):
 
 
 def test_person_nearer_slows_down_to_the_largest_passing_override(params, model):
-    inputs = inputs_at(10.0, 1.25, 1.0, person=(0.1, -2.0))
+    inputs = inputs_at(10.0, 1.25, 1.0, person=(0.1, -2.6))
     sup, out = scaler_step(params, model, inputs)
     alpha = out.speed_override
     assert 0.0 < alpha < 1.0 and out.result.decision == DECISION_CLEAR and not out.stop_requested
