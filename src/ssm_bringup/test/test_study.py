@@ -73,6 +73,11 @@ def test_cli_writes_results_and_report(tmp_path):
         f"A={short_task(tmp_path, 'test_A')}",
         "--task-file",
         f"B={short_task(tmp_path, 'test_B')}",
+        # the paper's check on true keypoints: in 12 s the project's larger zones (and the camera's) can hold
+        # Approach 3 at rest the whole time, and t_s is averaged over the cycles in which the robot moves
+        "--check",
+        "paper",
+        "--no-camera",
     ]
     assert main(args) == 0
     results = json.loads((out / "results.json").read_text())  # strict JSON (no NaN)
