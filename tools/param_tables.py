@@ -1,6 +1,6 @@
 """The tables of docs/parameters.md, "Packaged parameter files", from the files themselves.
 
-    python tools/param_tables.py > /tmp/tables.md     # then paste them over that part of docs/parameters.md
+    tools/update_param_docs.sh      # regenerates that part of docs/parameters.md with this script
 
 Every parameter of the packaged YAML files (one key per line, as the project writes them) and of the
 simulated robot's node is listed with its value as written and the comment on its line; the file stays the
