@@ -212,7 +212,8 @@ ELBOW_ANCHORS = {4: ((2, 1), (4, 0)), 5: ((3, 1), (5, 0)), 6: ((2, 1), (4, 0)), 
 
 def _emit(state: PeopleTracks, parts: BodyParts, t0, capsules: CapsuleParams, tracking, speed, notes):
     """HumanCapsules (with seen_s) of every track and ghost at t0, and the faults."""
-    radii = capsules.radii_m()
+    lengths = _Lengths.of(capsules)
+    radii = lengths.radii
     hold = tracking.hold_time_s
     segs, rad, names, ids, seen, faults, unknown = [], [], [], [], [], [], []
     bounded = 0
@@ -220,7 +221,7 @@ def _emit(state: PeopleTracks, parts: BodyParts, t0, capsules: CapsuleParams, tr
         age = t0 - tr.seen_s
         unbounded = []
         for p in range(tr.seen_s.shape[0]):
-            options = _bounds(tr, p, age, capsules, hold)
+            options = _bounds(tr, p, age, lengths, hold)
             if not options:
                 unbounded.append(HUMAN_CAPSULE_NAMES[p])
                 continue
@@ -258,22 +259,33 @@ def _emit(state: PeopleTracks, parts: BodyParts, t0, capsules: CapsuleParams, tr
     return humans, faults
 
 
-def _bounds(tr: Track, p: int, age: np.ndarray, capsules: CapsuleParams, hold: float) -> list:
+@dataclass(frozen=True)
+class _Lengths:
+    """The capsule lengths the bounds use, from ``CapsuleParams`` once per update (8,) each [m]."""
+
+    radii: np.ndarray
+    reach: np.ndarray
+    neck_offset: np.ndarray
+    elbow_reach: np.ndarray
+
+    @classmethod
+    def of(cls, capsules: CapsuleParams) -> _Lengths:
+        return cls(capsules.radii_m(), capsules.reach_m(), capsules.neck_offset_m(), capsules.elbow_reach_m())
+
+
+def _bounds(tr: Track, p: int, age: np.ndarray, lengths: _Lengths, hold: float) -> list:
     """(segment (2, 3), radius, seen stamp) of every bound of part ``p``: the part as last seen (within the
     hold time) and the reach envelopes around its fresh anchors (module docstring)."""
-    r_p = capsules.radii_m()[p]
+    r_p = lengths.radii[p]
     out = []
     if age[p] <= hold:
         out.append((tr.segments_m[p], r_p, float(tr.seen_s[p])))
-    offset = capsules.neck_offset_m()
     anchors = [
-        (part, end, capsules.reach_m()[p] + (offset[part] if shifted else 0.0))
+        (part, end, lengths.reach[p] + (lengths.neck_offset[part] if shifted else 0.0))
         for part, end, shifted in NECK_ANCHORS
         if part != p and part < age.shape[0]
     ]
-    anchors += [
-        (part, end, capsules.elbow_reach_m()[p]) for part, end in ELBOW_ANCHORS.get(p, ()) if part != p
-    ]
+    anchors += [(part, end, lengths.elbow_reach[p]) for part, end in ELBOW_ANCHORS.get(p, ()) if part != p]
     for part, end, reach in anchors:
         if age[part] <= hold:
             point = tr.segments_m[part, end]
