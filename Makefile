@@ -14,14 +14,15 @@ PKGS := ssm_supervisor human_tracker panda_sim_bridge fluency_logger ssm_bringup
 MSGS := $(wildcard src/ssm_interfaces/msg/*.msg) src/ssm_interfaces/CMakeLists.txt src/ssm_interfaces/package.xml
 PYPKG_META := $(foreach p,$(PKGS),src/$(p)/setup.py src/$(p)/setup.cfg)
 
-.PHONY: setup demo test test-cell bench study safety lint clean help
+.PHONY: setup demo test test-load test-cell bench study safety lint clean help
 
 help:
 	@echo "make demo   run one simulated cell (Test A, Approach 1 or APPROACH=speed_scaling, real time), print metrics, bag and plot"
 	@echo "make test   ruff + the pytest suite (unit, ROS over DDS, across processes)"
+	@echo "make test-load  make test with two busy loops on the cores (the suite must not depend on the load)"
 	@echo "make test-cell  only the whole-cell integration tests of make test (sim time, about 5 minutes)"
 	@echo "make bench  benchmarks -> build/bench/*.json"
-	@echo "make study  the 27-participant study -> build/study/"
+	@echo "make study  the 27-participant study (Approaches 1-4; camera, true keypoints, the paper's check) -> build/study/"
 	@echo "make safety the adversarial safety suite (2000 episodes per approach) -> build/bench/safety.json"
 	@echo "make lint   ruff check and format check"
 	@echo "make setup  venv, pinned packages, interface build, editable packages (idempotent)"
@@ -61,6 +62,15 @@ test: setup
 	$(ENV) ruff check . && ruff format --check .
 	$(ENV) python -m pytest
 
+# make test on a loaded machine (issue 16): BUSY busy loops run for the whole suite and are stopped by their
+# process ids when it ends, whether it passed or not; the suite's exit status is make's.
+BUSY ?= 2
+test-load: setup
+	@pids=""; for i in $$(seq $(BUSY)); do ( while :; do :; done ) & pids="$$pids $$!"; done; \
+	echo "test-load: $(BUSY) busy loops (pids$$pids)"; \
+	trap 'kill $$pids 2>/dev/null || true' EXIT INT TERM; \
+	$(MAKE) --no-print-directory test
+
 test-cell: setup
 	$(ENV) python -m pytest -m cell tests/test_cell.py
 
@@ -70,7 +80,7 @@ bench: setup
 study: setup
 	$(ENV) ssm-study --participants 27 --out build/study
 	$(ENV) ssm-study --participants 27 --no-camera --out build/study_true_keypoints
-	$(ENV) ssm-study --participants 27 --no-camera --check paper --out build/study_paper_check
+	$(ENV) ssm-study --participants 27 --no-camera --check paper --approaches 1 2 3 --out build/study_paper_check
 	$(ENV) ssm-study-compare camera=build/study true_keypoints=build/study_true_keypoints \
 	  paper_check=build/study_paper_check --out build/study/comparison.md
 

@@ -1,6 +1,7 @@
 """Benchmarks of the whole cell over DDS: reaction latency, sim-time speed, and the supervisor node at 20 Hz.
 
-Writes build/bench/cell.json and build/bench/supervisor_node.json.
+Writes build/bench/cell.json and build/bench/supervisor_node.json, each with an ``idle`` and a ``loaded``
+half (two busy loops; ``bench/load.py``).
 
 1. Reaction latency (real time): the simulated robot and the supervisor (Approach 1) run as nodes; this
    script is the tracker: it publishes a person far away at 30 Hz, and at random instants while the robot
@@ -23,12 +24,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import random
 import time
 from pathlib import Path
 
 import numpy as np
+from load import idle_and_loaded
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "build" / "bench"
@@ -267,7 +268,6 @@ def supervisor_node(seconds: float) -> dict:
         "period_p99_ms": float(np.percentile(periods, 99) * 1e3),
         "seconds": float(t[window][-1] - t[window][0]),
         "approach": "optimal",
-        "load_average": os.getloadavg()[0],
     }
 
 
@@ -277,15 +277,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--node-seconds", type=float, default=60.0)
     args = p.parse_args(argv)
     OUT.mkdir(parents=True, exist_ok=True)
-    print("cell bench: reaction latency over DDS (real time)", flush=True)
-    cell = reaction_latency(args.trials)
-    print("cell bench: sim-time cell at --rate 0", flush=True)
-    cell.update(simtime_speedup())
-    cell["load_average"] = os.getloadavg()[0]
+
+    def cell_figures() -> dict:
+        print("cell bench: reaction latency over DDS (real time)", flush=True)
+        cell = reaction_latency(args.trials)
+        print("cell bench: sim-time cell at --rate 0", flush=True)
+        cell.update(simtime_speedup())
+        return cell
+
+    cell = idle_and_loaded(cell_figures)
     (OUT / "cell.json").write_text(json.dumps(cell, indent=2))
     print(json.dumps(cell, indent=2))
     print(f"cell bench: supervisor node in a real-time cell for {args.node_seconds:.0f} s", flush=True)
-    node = supervisor_node(args.node_seconds)
+    node = idle_and_loaded(lambda: supervisor_node(args.node_seconds))
     (OUT / "supervisor_node.json").write_text(json.dumps(node, indent=2))
     print(json.dumps(node, indent=2))
     return 0

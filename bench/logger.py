@@ -18,7 +18,7 @@ What it does (about 2 minutes on 2 cores):
 3. ``read_10min_s``: wall time of ``bag_reader.read_bag`` on the 10-minute bag (600 000 joint states and
    everything else into arrays).
 
-Writes build/bench/logger.json. Run from the repository root: ``.venv/bin/python bench/logger.py``.
+Writes build/bench/logger.json, with an ``idle`` and a ``loaded`` half (two busy loops; ``bench/load.py``). Run from the repository root: ``.venv/bin/python bench/logger.py``.
 """
 
 from __future__ import annotations
@@ -34,6 +34,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from load import idle_and_loaded
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "build" / "bench" / "logger.json"
@@ -229,6 +231,45 @@ def record_run(bag: Path, sim_s: float, speed: float, env: dict[str, str]) -> di
     }
 
 
+def measure(work: Path, args, env: dict) -> dict:
+    """The real-time run, the 10-minute sim-time run and the bag read (module docstring)."""
+    from fluency_logger.bag_reader import read_bag
+
+    realtime = record_run(work / f"realtime_{time.monotonic_ns()}", args.realtime_s, 1.0, env)
+    print(f"real time {args.realtime_s:.0f} s: {realtime['published']} published, "
+          f"{realtime['lost']} lost, "
+          f"recorder {100 * realtime['recorder_cpu_fraction_of_core']:.1f} % of a core")  # fmt: skip
+    sim_dir = work / f"sim10min_{time.monotonic_ns()}"
+    accelerated = record_run(sim_dir, args.sim_s, args.speed, env)
+    print(f"{args.sim_s:.0f} s sim at {accelerated['speed_achieved']:.1f}x: "
+          f"{accelerated['published']} published, "
+          f"{accelerated['recorded']} recorded, {accelerated['lost']} lost, recorder "
+          f"{100 * accelerated['recorder_cpu_fraction_of_core']:.1f} % of a core")  # fmt: skip
+    t0 = time.perf_counter()
+    arrays = read_bag(sim_dir)
+    read_s = time.perf_counter() - t0
+    print(
+        f"read the {args.sim_s:.0f} s bag ({len(arrays.joints)} joint states) into arrays in {read_s:.2f} s"
+    )
+    result = {
+        "published": accelerated["published"],
+        "recorded": accelerated["recorded"],
+        "lost": accelerated["lost"],
+        "lost_1x": realtime["lost"],
+        "lost_8x": accelerated["lost"],
+        "recorder_cpu_fraction_of_core": realtime["recorder_cpu_fraction_of_core"],
+        "read_10min_s": read_s,
+        "joint_states_read": len(arrays.joints),
+        "realtime_run": realtime,
+        "sim_10min_run": accelerated,
+        "note": "CPU fraction at the cell's real rates (1x run); the 10-minute run is published faster "
+        "than "
+        "real time (speed_achieved), so its CPU fraction is for that higher message rate.",
+    }
+    shutil.rmtree(sim_dir, ignore_errors=True)
+    return result
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--role", default="bench", choices=("bench", "publisher"))
@@ -239,41 +280,10 @@ def main() -> None:
     if args.role == "publisher":
         run_publisher(args.sim_s, args.speed)
         return
-    from fluency_logger.bag_reader import read_bag
-
     work = Path(tempfile.mkdtemp(prefix="logger_bench_", dir=ROOT / "build"))
     try:
         env = ros_env(ROOT / "build" / "ros_log")
-        realtime = record_run(work / "realtime", args.realtime_s, 1.0, env)
-        print(f"real time {args.realtime_s:.0f} s: {realtime['published']} published, "
-              f"{realtime['lost']} lost, "
-              f"recorder {100 * realtime['recorder_cpu_fraction_of_core']:.1f} % of a core")  # fmt: skip
-        accelerated = record_run(work / "sim10min", args.sim_s, args.speed, env)
-        print(f"{args.sim_s:.0f} s sim at {accelerated['speed_achieved']:.1f}x: "
-              f"{accelerated['published']} published, "
-              f"{accelerated['recorded']} recorded, {accelerated['lost']} lost, recorder "
-              f"{100 * accelerated['recorder_cpu_fraction_of_core']:.1f} % of a core")  # fmt: skip
-        t0 = time.perf_counter()
-        arrays = read_bag(work / "sim10min")
-        read_s = time.perf_counter() - t0
-        print(
-            f"read the {args.sim_s:.0f} s bag ({len(arrays.joints)} joint states) into arrays "
-            f"in {read_s:.2f} s"
-        )
-        result = {
-            "load_average_1min_at_end": os.getloadavg()[0],
-            "published": accelerated["published"],
-            "recorded": accelerated["recorded"],
-            "lost": accelerated["lost"],
-            "recorder_cpu_fraction_of_core": realtime["recorder_cpu_fraction_of_core"],
-            "read_10min_s": read_s,
-            "joint_states_read": len(arrays.joints),
-            "realtime_run": realtime,
-            "sim_10min_run": accelerated,
-            "note": "CPU fraction at the cell's real rates (1x run); the 10-minute run is published faster "
-            "than "
-            "real time (speed_achieved), so its CPU fraction is for that higher message rate.",
-        }
+        result = idle_and_loaded(lambda: measure(work, args, env))
         OUT.parent.mkdir(parents=True, exist_ok=True)
         OUT.write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
         print(f"wrote {OUT.relative_to(ROOT)}")

@@ -28,6 +28,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from load import idle_and_loaded
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "build" / "bench" / "sim.json"
@@ -177,16 +178,11 @@ def realtime_run(duration_s: float) -> dict:
     }
 
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    default_s = float(os.environ.get("SIM_BENCH_REALTIME_S", "60"))
-    parser.add_argument(
-        "--realtime-s", type=float, default=default_s, help="real-time run length [s] (0 = skip)"
-    )
-    args = parser.parse_args()
+def measure(realtime_s: float) -> dict:
+    """The offline runs and the real-time run (module docstring), printed and returned."""
     from ssm_supervisor.robot_model import PandaModel
 
-    result: dict = {"cpu_count": os.cpu_count()}
+    result: dict = {}
     kin = offline_run("kinematic")
     dyn = offline_run("dynamic", PandaModel())
     result.update(
@@ -207,20 +203,32 @@ def main() -> int:
         f"offline dynamic:   {dyn['speedup']:.0f}x real time ({dyn['us_per_step']:.1f} us/step), "
         f"{dyn['state']}"
     )
-    if args.realtime_s > 0:
+    if realtime_s > 0:
         try:
-            rt = realtime_run(args.realtime_s)
+            rt = realtime_run(realtime_s)
         except ImportError as exc:
             rt = {"realtime_skipped": f"ROS not importable: {exc}"}
         result.update(rt)
         if rt.get("realtime_rate_hz") is not None:
             print(
-                f"real time ({args.realtime_s:.0f} s): {rt['realtime_rate_hz']:.1f} Hz, "
+                f"real time ({realtime_s:.0f} s): {rt['realtime_rate_hz']:.1f} Hz, "
                 f"{100 * rt['realtime_fraction_within_0p5ms']:.2f} % of periods within 1 +- 0.5 ms "
                 "in the node, "
                 f"p99 {rt['realtime_period_ms_p99']:.2f} ms; at the receiver "
                 f"{100 * rt.get('receiver_fraction_within_0p5ms', float('nan')):.2f} %"
             )
+    return result
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    default_s = float(os.environ.get("SIM_BENCH_REALTIME_S", "60"))
+    parser.add_argument(
+        "--realtime-s", type=float, default=default_s, help="real-time run length [s] (0 = skip)"
+    )
+    args = parser.parse_args()
+    result: dict = {"cpu_count": os.cpu_count()}
+    result.update(idle_and_loaded(lambda: measure(args.realtime_s)))
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(json.dumps(result, indent=2))
     print(f"wrote {OUT.relative_to(ROOT)}")

@@ -41,7 +41,7 @@ def run_backend(backend: str, participants: int, jobs: int) -> tuple[dict, dict]
     from ssm_bringup.study_plan import PlanOptions, load_design
 
     design = load_design()
-    options = PlanOptions(participants=participants, tests=tuple(sorted(design.tests)))
+    options = PlanOptions(participants=participants, tests=tuple(sorted(design.tests)), approaches=(1, 2, 3))
     out = OUT / ("study" if backend == "local" else f"study_{backend}")
     t0 = time.perf_counter()
     results = run_study(

@@ -16,6 +16,12 @@
    ipopt did not fall back), fallback counts; the same for an IPOPT allowed to converge (max_iter 100).
 4. **Distance step** (``distances.closest_points`` of the 4 robot capsules against 6 capsules per person) for
    1, 4 and 16 people, p50 / p99 over 2000 calls.
+5. **speed_scaling against optimal_exact** (issue 14, target p99 <= 2x): step 2 gives both p99 from runs one
+   after the other; ``speed_scaling_vs_optimal_exact_interleaved`` times the two state by state, alternately
+   (a load that comes and goes hits both alike), on the states above ("near": the search ends at alpha_min
+   after 3 candidate checks) and with the person twice as far ("far": the override is kept, raised or
+   bisected, up to 8 checks), with the checks per cycle. Each state is the robot at the nominal rate, the
+   override 1 before the cycle (``speed_scaling_cycle``).
 
 Times are wall clock (``*_ms``) and, next to them, the CPU time of this thread (``cpu_*_ms``, which leaves out
 the time the thread waited for a core): on a machine shared with other jobs the wall-clock p99 shows their
@@ -177,6 +183,7 @@ def run_cycles(name: str, inputs, model):
 
     for key, inp in inputs[:20]:  # warm-up (first calls allocate)
         cycle(key, inp, prev)
+    scaler = getattr(cycle, "scaler", None)
     records = []
     for key, inp in inputs:
         c, t = time.thread_time(), time.perf_counter()
@@ -196,6 +203,7 @@ def run_cycles(name: str, inputs, model):
                 "binding": res.binding_limit,
                 "reason": getattr(sr, "reason", res.reason),
                 "state": res.predicted_state,
+                "checks": scaler.checks if scaler is not None else None,
             }
         )
         prev = res.stop_time_s
@@ -227,7 +235,63 @@ def speed_scaling_cycle(params, model, strategy):
         scaler.alpha, scaler.passing_since_s = 1.0, None
         return scaler.supervise(dataclasses.replace(inp, path_preview=preview), model, strategy, prev)
 
+    cycle.scaler = scaler  # its ``checks``: candidate checks of the last cycle
     return cycle
+
+
+def farther(inputs, factor: float = 2.0):
+    """The same states with the person ``factor`` times as far from the base (x, y scaled): at about 2 m the
+    override search of speed_scaling bisects (at 1 m it ends at alpha_min after 3 checks)."""
+    return [
+        (key, dataclasses.replace(inp, keypoints_m=inp.keypoints_m * np.array([factor, factor, 1.0])))
+        for key, inp in inputs
+    ]
+
+
+def speed_scaling_against_optimal(inputs, model) -> dict:
+    """speed_scaling's cycle against optimal_exact's, interleaved state by state (the machine's load, shared
+    with other jobs, hits both alike), on the states of the benchmark ("near": the person at 1.0-1.1 m, the
+    search ends at alpha_min) and on the same states with the person twice as far ("far": the search raises
+    or bisects). Wall and thread CPU p50 / p99 of each and the p99 ratios, the checks per cycle."""
+    from ssm_supervisor.cycle import supervise
+    from ssm_supervisor.stop_time import make_strategy
+
+    p_opt = params_for("optimal_exact")
+    s_opt = make_strategy(p_opt.strategy_name, model, p_opt.stop_time)
+    p_ss = params_for("speed_scaling")
+    s_ss = make_strategy(p_ss.strategy_name, model, p_ss.stop_time)
+    out = {}
+    for label, states in (("near", inputs), ("far", farther(inputs))):
+        ss_cycle = speed_scaling_cycle(p_ss, model, s_ss)
+        times = {"optimal_exact": ([], []), "speed_scaling": ([], [])}
+        checks: dict[int, int] = {}
+        prev_opt = prev_ss = p_opt.stop_time.t_s_wc_s
+        for i, (key, inp) in enumerate(states):
+            for name in ("optimal_exact", "speed_scaling"):
+                c, t = time.thread_time(), time.perf_counter()
+                if name == "optimal_exact":
+                    res = supervise(inp, p_opt, model, s_opt, prev_opt)
+                else:
+                    res = ss_cycle(key, inp, prev_ss)
+                wall, cpu = time.perf_counter() - t, time.thread_time() - c
+                if i >= 20:  # warm-up
+                    times[name][0].append(wall)
+                    times[name][1].append(cpu)
+                if name == "optimal_exact":
+                    prev_opt = res.stop_time_s
+                else:
+                    prev_ss = res.stop_time_s
+                    checks[ss_cycle.scaler.checks] = checks.get(ss_cycle.scaler.checks, 0) + 1
+        summary = {name: percentiles_ms(*t) for name, t in times.items()}
+        o, s = summary["optimal_exact"], summary["speed_scaling"]
+        out[label] = {
+            **summary,
+            "p99_ratio": s["p99_ms"] / o["p99_ms"],
+            "cpu_p99_ratio": s["cpu_p99_ms"] / o["cpu_p99_ms"],
+            "p50_ratio": s["p50_ms"] / o["p50_ms"],
+            "speed_scaling_checks_per_cycle": {str(k): v for k, v in sorted(checks.items())},
+        }
+    return out
 
 
 def strategy_summary(records) -> dict:
@@ -244,6 +308,9 @@ def strategy_summary(records) -> dict:
     out["decisions"] = {d: int(sum(r["decision"] == d for r in records)) for d in ("clear", "stop", "fault")}
     kinds = [r["binding"].split(" ")[0] for r in records if r["binding"] and not r["fallback"]]
     out["binding_limits"] = {k: kinds.count(k) for k in sorted(set(kinds))}
+    checks = [r["checks"] for r in records if r.get("checks") is not None]
+    if checks:  # speed_scaling: candidate checks per cycle
+        out["checks_per_cycle"] = {str(k): checks.count(k) for k in sorted(set(checks))}
     return out
 
 
@@ -344,6 +411,7 @@ def main() -> None:
     from ssm_supervisor.robot_model import PandaModel
 
     t_start = time.perf_counter()
+    load_start = os.getloadavg()[0]
     model = PandaModel()
     inputs = make_inputs(args.states)
     records, summary = {}, {}
@@ -377,6 +445,13 @@ def main() -> None:
         )
     ratio = summary["speed_scaling"]["p99_ms"] / summary["optimal_exact"]["p99_ms"]
     print(f"speed_scaling cycle p99 / optimal_exact cycle p99 = {ratio:.2f} (target <= 2)")
+    interleaved = speed_scaling_against_optimal(inputs, model)
+    for label, v in interleaved.items():
+        print(
+            f"interleaved, person {label}: p99 speed_scaling {v['speed_scaling']['p99_ms']:.2f} ms / "
+            f"optimal_exact {v['optimal_exact']['p99_ms']:.2f} ms = {v['p99_ratio']:.2f} "
+            f"(CPU {v['cpu_p99_ratio']:.2f}); checks per cycle {v['speed_scaling_checks_per_cycle']}"
+        )
     result = {
         "states": len(inputs),
         "states_per_task": {"A": args.states // 2, "B": args.states // 2},
@@ -392,8 +467,11 @@ def main() -> None:
             "optimal_exact_cycle_cpu_p99_le_2ms": summary["optimal_exact"]["cpu_p99_ms"] <= 2.0,
             "distance_16_people_cpu_p99_le_0p2ms": dist["16"]["cpu_p99_ms"] <= 0.2,
             "speed_scaling_cycle_p99_le_2x_optimal_exact": ratio <= 2.0,
+            "speed_scaling_interleaved_p99_le_2x_optimal_exact": interleaved["near"]["p99_ratio"] <= 2.0,
         },
         "speed_scaling_p99_over_optimal_exact_p99": ratio,
+        "speed_scaling_vs_optimal_exact_interleaved": interleaved,
+        "load_average_1min_start": load_start,
         "load_average_1min": os.getloadavg()[0],
         "wall_time_s": time.perf_counter() - t_start,
     }

@@ -16,9 +16,12 @@ import numpy as np
 import pytest
 
 from fluency_logger.ros_time import stamp_to_s as stamp_s
+from ssm_supervisor.params import load_params
 
 ROOT = Path(__file__).resolve().parent.parent
 PARAMS = ROOT / "src/ssm_bringup/config/optimal.yaml"
+PERIOD_S = load_params(PARAMS).timing.period_s  # the supervisor's cycle (timing.rate_hz)
+LOCKSTEP_TIMEOUT_S = 2.0  # the longest wall-clock wait of the fake cell for a cycle's status
 SUPERVISOR = str(Path(sys.executable).parent / "supervisor")
 FAR = np.array([3.0, -3.0, 0.0])  # metres from the base: far from every zone
 
@@ -102,13 +105,28 @@ class FakeCell:
         self.statuses.clear()
 
     def step(self, n_ms: int) -> None:
-        """Advance the fake cell by ``n_ms`` ms of sim time (publishing everything), about 2x real time."""
+        """Advance the fake cell by ``n_ms`` ms of sim time (publishing everything), about 2x real time, in
+        lockstep with the supervisor as the simulated robot is (panda_sim_bridge.lockstep): never past the
+        start of a cycle before that cycle's status came, so that a loaded machine changes nothing."""
         for _ in range(n_ms):
+            self._wait_for_the_cycle()
             self.sim.step()
             self.t_s = round(self.t_s + 0.001, 6)
             self._publish()
             self.executor.spin_once(timeout_sec=0.0)
             time.sleep(0.0004)
+
+    def _wait_for_the_cycle(self) -> None:
+        """Before stepping past t_last + period (t_last: the newest status), wait for the next status (at
+        most LOCKSTEP_TIMEOUT_S of wall time: a supervisor that stopped answering is the test's to see)."""
+        if not self.statuses:
+            return
+        last = stamp_s(self.statuses[-1].header.stamp)
+        if self.t_s + 0.001 <= last + PERIOD_S + 1e-9:
+            return
+        deadline = time.monotonic() + LOCKSTEP_TIMEOUT_S
+        while stamp_s(self.statuses[-1].header.stamp) <= last and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.005)
 
     def step_until(self, predicate, max_ms: int) -> bool:
         """Step 10 ms at a time until ``predicate()`` holds (at most ``max_ms``)."""
@@ -355,3 +373,45 @@ def test_cycle_inputs_are_the_newest_samples_stamped_before_t0() -> None:
     t0_s = 1_200_000_000 * 1e-9  # the node clock's t0 as a float is 1.2000000000000002 > 1.2
     assert usable_sample([sample(1.2), sample(1.19)], t0_s=t0_s, period_s=0.05)[1][0] == pytest.approx(1.2)
     assert header_stamp_s(b"\x00\x01") == 0.0
+
+
+@pytest.mark.ros
+def test_starts_without_arguments_on_the_packaged_parameters(ros_node, spin, processes) -> None:
+    """No parameter file, no -p: the packaged optimal.yaml; it publishes statuses (a fault: no inputs)."""
+    from ssm_interfaces.msg import SafetyStatus
+
+    statuses = []
+    ros_node.create_subscription(SafetyStatus, "/ssm/status", statuses.append, 10)
+    proc = processes.start(SUPERVISOR, name="supervisor_no_args")
+    assert spin(ros_node, lambda: proc.poll() is not None or len(statuses) >= 3, 60.0), processes.output(proc)
+    assert proc.poll() is None, processes.output(proc)
+    last = statuses[-1]
+    assert (
+        last.approach == "optimal" and last.state_name == "fault" and "no joint state received" in last.reason
+    )
+    assert "approach optimal" in processes.output(proc)
+
+
+@pytest.mark.parametrize(
+    "old, new, named",
+    [
+        (
+            "      v_h_m_s: 1.6                # human speed",
+            "      # (removed)",
+            "missing parameter(s): zones.v_h_m_s",
+        ),
+        ("rate_hz: 20.0", "rate_hz: fast", "timing.rate_hz: expected double"),
+        ("rate_hz: 20.0", "rate_hz: 20", "timing.rate_hz: expected double"),
+    ],
+)
+def test_incomplete_or_mistyped_parameter_file_exits_2_with_one_line(
+    tmp_path, processes, old, new, named
+) -> None:
+    text = PARAMS.read_text()
+    assert old in text
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace(old, new))
+    proc = processes.start(SUPERVISOR, "--ros-args", "--params-file", str(bad), name="supervisor_bad")
+    assert proc.wait(timeout=60) == 2
+    out = processes.output(proc).strip()
+    assert named in out and "Traceback" not in out and len(out.splitlines()) == 1, out

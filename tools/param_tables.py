@@ -24,6 +24,9 @@ YAML_FILES = (
     ("src/human_tracker/human_tracker/data/camera.yaml", "the RealSense-like camera"),
     ("src/human_tracker/human_tracker/data/calibration.yaml", "the ArUco calibration"),
     ("src/fluency_logger/fluency_logger/data/metrics.yaml", "the fluency metrics and the workspace"),
+    ("src/human_tracker/human_tracker/data/tracker.yaml", "the tracker node's defaults (without a params file)"),
+    ("src/fluency_logger/fluency_logger/data/recorder.yaml", "the recorder node's defaults (without a params file)"),
+    ("src/fluency_logger/fluency_logger/data/replay.yaml", "the replay node's defaults (without a params file)"),
     ("src/ssm_bringup/ssm_bringup/data/study.yaml", "the batch study's design"),
 )  # fmt: skip
 _LINE = re.compile(

@@ -20,7 +20,9 @@ study) and returns plain floats. Time shares are integrated over the joint-state
 - **minimum clearance** [m]: smallest gap between a human and a robot capsule over the window (from
   ``SafetyStatus.min_clearance_m``, or a denser ``ClearanceTrace``); ``inf`` if nobody was seen.
 - **contacts**: number of episodes in which the clearance is negative (capsules overlap) while any joint speed
-  exceeds ``contact_speed_rad_s`` (1e-3 rad/s); ``contact_time_s`` their duration.
+  exceeds ``contact_speed_rad_s`` (1e-3 rad/s); ``contact_time_s`` their duration. For the study's safety
+  figures, ``min_clearance_moving_m`` (the smallest clearance while a joint moves) and ``contact_events``
+  (each episode with its depth, the robot's speed, the executor's state and the last stop before it).
 - **reaction-time violations**: stops the executor received after their start time t0 + t_r (increase of
   ``TaskStatus.late_stops``); ``reaction_budget_exceeded`` counts supervisor cycles whose skeleton-to-stop
   latency exceeded t_r.
@@ -335,6 +337,50 @@ def true_runs(mask: np.ndarray) -> list[tuple[int, int]]:
     m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
     edges = np.flatnonzero(m[1:] != m[:-1])
     return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def min_clearance_moving_m(
+    clearance: ClearanceTrace, joints: JointTrace, start_s: float, end_s: float, speed_rad_s: float
+) -> float:
+    """Smallest clearance [m] in [start, end] at instants where some joint moves faster than ``speed_rad_s``."""
+    t = np.asarray(clearance.t_s, dtype=float)
+    speed = _speed_at(joints, t, joint_speed_max(joints))
+    values = np.asarray(clearance.clearance_m, dtype=float)
+    keep = (t >= start_s) & (t <= end_s) & (speed > speed_rad_s) & np.isfinite(values)
+    return float(values[keep].min()) if keep.any() else math.inf
+
+
+def contact_events(
+    clearance: ClearanceTrace,
+    arrays: RunArrays,
+    stops: list[dict],
+    start_s: float,
+    end_s: float,
+    speed_rad_s: float,
+) -> list[dict]:
+    """Each contact episode (clearance < 0 while a joint moves faster than ``speed_rad_s``): its start [s],
+    duration [s], deepest overlap [m], the robot's largest joint speed [rad/s], the executor's state and the
+    last stop request before it (``stops``: dicts with ``t0_s``, in time order; for the report's
+    explanation)."""
+    t = np.asarray(clearance.t_s, dtype=float)
+    gap = np.asarray(clearance.clearance_m, dtype=float)
+    speed = _speed_at(arrays.joints, t, joint_speed_max(arrays.joints))
+    hit = (gap < 0.0) & (speed > speed_rad_s) & (t >= start_s) & (t <= end_s)
+    events = []
+    for i, j in true_runs(hit):
+        task_i = int(np.searchsorted(arrays.task.t_s, t[i], side="right")) - 1
+        before = [e for e in stops if e["t0_s"] <= t[i]]
+        events.append(
+            {
+                "t_s": float(t[i]),
+                "duration_s": float(t[j] - t[i]) + (t[1] - t[0] if len(t) > 1 else 0.0),
+                "min_clearance_m": float(gap[i : j + 1].min()),
+                "max_joint_speed_rad_s": float(speed[i : j + 1].max()),
+                "executor_state": int(arrays.task.state[max(task_i, 0)]),
+                "last_stop_request": before[-1] if before else None,
+            }
+        )
+    return events
 
 
 def reaction_violations(

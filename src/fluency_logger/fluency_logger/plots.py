@@ -4,7 +4,8 @@ Matplotlib with the non-interactive Agg backend (no display needed); every funct
 returns its path.
 
 - :func:`plot_study_boxplots`: six panels (a) stop time, (b) zone radii r_sz,1..4 per approach, (c) T-TIME,
-  (d) R-IDLE, (e) C-ACT-WS, (f) R-STOPS; one box per approach (values across participants).
+  (d) R-IDLE, (e) C-ACT-WS, (f) R-STOPS; one box per approach (values across participants), one colour per
+  approach throughout, and beside each box the paper's mean ± SD when given.
 - :func:`plot_run`: human-robot clearance, zone radii, stop time and robot joint speed over time, with the
   stop events (stop trajectory start times, else supervisor stop requests) as vertical lines.
 """
@@ -19,6 +20,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.lines import Line2D
 
 from .metrics import joint_speed_norm
 from .traces import RunArrays
@@ -34,6 +36,21 @@ PANELS = (
 ZONE_KEYS = ("r_sz1_m", "r_sz2_m", "r_sz3_m", "r_sz4_m")
 
 
+# One colour per approach, the same in every panel and legend (matplotlib's default cycle: A1 blue, A2 orange,
+# A3 green, A4 red); the paper's mean and SD are drawn in black beside each box.
+APPROACH_COLORS = {1: "#1f77b4", 2: "#ff7f0e", 3: "#2ca02c", 4: "#d62728"}
+BOX_ALPHA = 0.45
+BOX_WIDTH = 0.5
+PAPER_OFFSET = 0.38  # x offset of the paper's marker from its box's centre (box positions 1 apart)
+PAPER_GID = "paper_mean_sd"  # gid of the paper markers' artists (tests find them by it)
+PAPER_LABEL = "paper mean ± SD (Tables V/VI)"
+
+
+def approach_color(approach: int) -> str:
+    extra = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    return APPROACH_COLORS.get(int(approach), extra[(int(approach) - 1) % len(extra)])
+
+
 def _values(data) -> np.ndarray:
     x = np.asarray(data, dtype=float).ravel()
     return x[np.isfinite(x)]
@@ -43,54 +60,117 @@ def plot_study_boxplots(
     results: Mapping[str, Mapping[int, Sequence[float]]],
     path: str | Path,
     title: str = "",
+    paper: Mapping[str, Mapping[int, tuple[float, float]]] | None = None,
 ) -> Path:
     """Box plots of Figs. 5/6. ``results[metric][approach]`` = values across participants; metric keys as in
     paper_results.json (``t_s_s``, ``r_sz1_m`` .. ``r_sz4_m``, ``T_TIME_s``, ``R_IDLE_pct``, ``C_ACT_WS_pct``,
-    ``R_STOPS_n``). Missing metrics leave their panel empty."""
+    ``R_STOPS_n``). Missing metrics leave their panel empty. ``paper[metric][approach] = (mean, sd)``: the
+    paper's value, drawn beside the approach's box as a black diamond at the mean with an SD error bar.
+
+    Each approach has one colour (``approach_color``) for its boxes (face, edges, whiskers and median: a box of
+    identical values is a line in that colour) in every panel and in the legend."""
     path = Path(path)
-    fig, axes = plt.subplots(2, 3, figsize=(13, 7.5))
-    for ax, (key, label) in zip(axes.ravel(), PANELS, strict=True):
-        ax.set_title(label, fontsize=10)
-        if key == "r_sz_m":
-            _zone_panel(ax, results)
-            continue
-        groups = results.get(key, {})
-        approaches = sorted(groups)
-        if not approaches:
-            ax.text(0.5, 0.5, "no data", ha="center", va="center", transform=ax.transAxes)
-            continue
-        ax.boxplot([_values(groups[a]) for a in approaches], tick_labels=[f"A{a}" for a in approaches])
-        ax.grid(axis="y", alpha=0.3)
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
+    fig = study_boxplots_figure(results, title, paper)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
 
 
-def _zone_panel(ax, results) -> None:
+def study_boxplots_figure(
+    results: Mapping[str, Mapping[int, Sequence[float]]],
+    title: str = "",
+    paper: Mapping[str, Mapping[int, tuple[float, float]]] | None = None,
+):
+    """The figure of ``plot_study_boxplots`` (open: the caller saves and closes it)."""
+    paper = paper or {}
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7.8))
+    shown: set[int] = set()
+    for ax, (key, label) in zip(axes.ravel(), PANELS, strict=True):
+        ax.set_title(label, fontsize=10)
+        if key == "r_sz_m":
+            shown |= _zone_panel(ax, results, paper)
+            continue
+        groups = results.get(key, {})
+        approaches = sorted(groups)
+        if not approaches:
+            ax.text(0.5, 0.5, "no data", ha="center", va="center", transform=ax.transAxes)
+            continue
+        positions = [float(i + 1) for i in range(len(approaches))]
+        _boxes(ax, [_values(groups[a]) for a in approaches], positions, approaches)
+        _paper_markers(ax, paper.get(key, {}), approaches, positions)
+        ax.set_xticks(positions, [f"A{a}" for a in approaches])
+        ax.set_xlim(0.4, len(approaches) + 0.75)
+        ax.grid(axis="y", alpha=0.3)
+        shown |= set(approaches)
+    handles = [_approach_handle(a) for a in sorted(shown)]
+    labels = [f"A{a} (simulation)" for a in sorted(shown)]
+    if any(paper.get(key) for key in tuple(k for k, _ in PANELS) + ZONE_KEYS):
+        handles.append(_paper_handle())
+        labels.append(PAPER_LABEL)
+    if handles:
+        fig.legend(handles, labels, loc="lower center", ncol=len(handles), fontsize=9, frameon=False)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout(rect=(0.0, 0.04, 1.0, 1.0))
+    return fig
+
+
+def _boxes(ax, data, positions, approaches) -> dict:
+    """Box plots at ``positions``, each in the colour of its approach."""
+    boxes = ax.boxplot(data, positions=positions, widths=BOX_WIDTH, patch_artist=True, manage_ticks=False)
+    for i, approach in enumerate(approaches):
+        color = approach_color(approach)
+        boxes["boxes"][i].set(facecolor=color, alpha=BOX_ALPHA, edgecolor=color, linewidth=1.2)
+        boxes["boxes"][i].set_gid(f"box_A{approach}")
+        boxes["medians"][i].set(color=color, linewidth=2.0, gid=f"median_A{approach}")
+        for part in ("whiskers", "caps"):
+            for line in boxes[part][2 * i : 2 * i + 2]:
+                line.set(color=color)
+        boxes["fliers"][i].set(markeredgecolor=color)
+    return boxes
+
+
+def _paper_markers(ax, published: Mapping[int, tuple[float, float]], approaches, positions) -> None:
+    """The paper's mean ± SD beside each box that has one."""
+    for approach, x in zip(approaches, positions, strict=True):
+        value = published.get(approach)
+        if value is None or not np.isfinite(value[0]):
+            continue
+        mean, sd = float(value[0]), float(value[1]) if np.isfinite(value[1]) else 0.0
+        bars = ax.errorbar(
+            [x + PAPER_OFFSET], [mean], yerr=[sd], fmt="D", color="black", markersize=4.5, capsize=3, lw=1.0
+        )
+        for artist in bars.get_children():
+            artist.set_gid(PAPER_GID)
+
+
+def _approach_handle(approach: int):
+    color = approach_color(approach)
+    return plt.Rectangle((0, 0), 1, 1, facecolor=color, edgecolor=color, alpha=BOX_ALPHA)
+
+
+def _paper_handle():
+    return Line2D([], [], marker="D", color="black", markersize=4.5, lw=1.0)
+
+
+def _zone_panel(ax, results, paper) -> set[int]:
     present = [k for k in ZONE_KEYS if results.get(k)]
     if not present:
         ax.text(0.5, 0.5, "no data", ha="center", va="center", transform=ax.transAxes)
-        return
+        return set()
     approaches = sorted({a for k in present for a in results[k]})
-    data, positions, labels = [], [], []
+    ticks = []
     for ci, key in enumerate(present):
-        for ai, approach in enumerate(approaches):
-            data.append(_values(results[key].get(approach, [])))
-            positions.append(ci * (len(approaches) + 1) + ai)
-        labels.append((ci * (len(approaches) + 1) + (len(approaches) - 1) / 2, f"$r_{{sz,{ci + 1}}}$"))
-    boxes = ax.boxplot(data, positions=positions, widths=0.7, patch_artist=True)
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for i, patch in enumerate(boxes["boxes"]):
-        patch.set_facecolor(colors[i % len(approaches)])
-        patch.set_alpha(0.6)
-    ax.set_xticks([p for p, _ in labels], [t for _, t in labels])
-    handles = [plt.Rectangle((0, 0), 1, 1, color=colors[i], alpha=0.6) for i in range(len(approaches))]
+        positions = [float(ci * (len(approaches) + 1) + ai) for ai in range(len(approaches))]
+        _boxes(ax, [_values(results[key].get(a, [])) for a in approaches], positions, approaches)
+        _paper_markers(ax, paper.get(key, {}), approaches, positions)
+        ticks.append((float(np.mean(positions)), f"$r_{{sz,{ZONE_KEYS.index(key) + 1}}}$"))
+    ax.set_xticks([p for p, _ in ticks], [t for _, t in ticks])
+    handles = [_approach_handle(a) for a in approaches]
     ax.legend(handles, [f"A{a}" for a in approaches], fontsize=8)
     ax.grid(axis="y", alpha=0.3)
+    return set(approaches)
 
 
 def plot_run(arrays: RunArrays, path: str | Path, title: str = "") -> Path:

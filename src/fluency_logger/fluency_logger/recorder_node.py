@@ -3,8 +3,10 @@
 Thin shell around :class:`fluency_logger.bag_writer.BagWriter`: every topic in ``topics`` (or, if that list is
 empty, every topic it discovers, polling the graph every ``discovery_period_s``) gets a ``raw=True``
 subscription whose QoS matches the publishers (reliable if all of them are, transient-local if all of them
-are; keep-last ``qos_depth`` deep so that a 1 kHz topic survives a slow write). Bytes go to the bag as they
-are, with the receive time as log time (the node clock when ``use_sim_time`` is set, else the system
+are; keep-last ``qos_depth`` deep so that a 1 kHz topic survives a slow write). The callbacks only queue
+each message with its receive time; one writer thread writes them in order (``write_queue``), so a slow
+write never holds the executor, and logs a warning when a message waited more than ``lag_warning_s``.
+Bytes go to the bag as they are, with the receive time as log time (the node clock when ``use_sim_time`` is set, else the system
 clock). SIGINT and SIGTERM only set a flag; the main thread then stops the executor and closes the bag, so
 the file always gets its summary. Run metadata (approach, participant, test, seed, parameters file, version)
 is stored as an MCAP metadata record. At exit, messages per topic are logged.
@@ -14,24 +16,13 @@ stamp = receive time of the newest message written; not recorded). A sim-time ce
 (panda_sim_bridge ``lockstep_recorders``), so that a recorder on a loaded machine falls behind by a bounded
 amount and its queues never overflow: nothing is lost however slow the machine.
 
-Parameters (``--ros-args -p name:=value``):
-
-=====================  =========================  ============================================================
-name                   default                    meaning
-=====================  =========================  ============================================================
-output                 ``rosbag2_<date>-<time>``  bag folder to create (must not exist or be empty)
-topics                 ``[]``                     topics to record; empty = all discovered (minus ``exclude``)
-exclude                ``[/rosout, ...]``         topics never recorded
-discovery_period_s     0.5                        graph polling period [s]
-qos_depth              1000                       subscription queue depth (1 s of /joint_states)
-chunk_size_bytes       1048576                    MCAP chunk size (uncompressed)
-flush_period_s         1.0                        at most this much is lost on a crash [s]
-progress_period_s      0.05                       ``~/progress`` period, node clock [s]; 0 = none
-fsync                  false                      fsync after every flush (power-loss safety)
-executor               ``events``                 ``events`` (rclpy EventsExecutor) or ``single``
-approach, participant, test, seed, software_version, parameters_file: run metadata (strings; the file's text
-is stored)
-=====================  =========================  ============================================================
+Parameters: ``logger_params.RecorderParams`` (name, type, meaning; ``recorder --help``), their values in
+the packaged ``data/recorder.yaml`` (with the source of each) unless a params file is given, which must then
+give every one (``node_params``): ``output`` (bag folder; '' = ``rosbag2_<date>-<time>``), ``topics`` ([] =
+all discovered, minus ``exclude``), ``discovery_period_s``, ``qos_depth``, ``chunk_size_bytes``,
+``flush_period_s``, ``progress_period_s``, ``fsync``, ``executor`` (``events`` or ``single``), and the run
+metadata ``approach``, ``participant``, ``test``, ``seed``, ``software_version``, ``parameters_file`` (its
+text is stored). A missing or invalid parameter: one line naming it, exit status 2.
 """
 
 from __future__ import annotations
@@ -45,20 +36,21 @@ from datetime import datetime
 from pathlib import Path
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Header
 
 from .bag_metadata import qos_profile
 from .bag_writer import SOFTWARE_VERSION, BagWriteError, BagWriter
+from .logger_params import RECORDER_NODE, RecorderParams, listed, recorder_file
 from .message_definitions import STAMP_NONE, MessageDefinition, MessageDefinitionError, load_definition
+from .node_params import ParameterError, declare_parameters, help_lines, load, wants_help
 from .ros_time import ns_to_sec_nanosec
+from .write_queue import WriteQueue
 
-DEFAULT_EXCLUDE = ("/rosout", "/parameter_events")
+FINISH_TIMEOUT_S = 30.0  # proposed: the longest the queued messages may take to be written at the end
 RUN_METADATA_KEYS = ("approach", "participant", "test", "seed", "software_version")
 
 
@@ -107,39 +99,33 @@ def subscription_qos(publisher_qos: list, depth: int) -> QoSProfile:
 class RecorderNode(Node):
     """Subscribes raw and writes to a :class:`BagWriter` (see module docstring)."""
 
-    def __init__(self) -> None:
-        super().__init__("recorder")
+    def __init__(self, argv: list[str] | None = None) -> None:
+        super().__init__(RECORDER_NODE)
+        self.params = p = declare_parameters(self, RecorderParams, recorder_file(), RECORDER_NODE, argv)
         stamp = datetime.now().strftime("%Y_%m_%d-%H_%M_%S")
-        self.output = str(self.declare_parameter("output", f"rosbag2_{stamp}").value)
-        self.topics = [
-            t for t in (self.declare_parameter("topics", Parameter.Type.STRING_ARRAY).value or []) if t
-        ]
-        self.exclude = set(self.declare_parameter("exclude", list(DEFAULT_EXCLUDE)).value or [])
-        self.discovery_period_s = float(self.declare_parameter("discovery_period_s", 0.5).value)
-        self.qos_depth = int(self.declare_parameter("qos_depth", 1000).value)
-        chunk_size = int(self.declare_parameter("chunk_size_bytes", 1024 * 1024).value)
-        flush_period_s = float(self.declare_parameter("flush_period_s", 1.0).value)
-        fsync = bool(self.declare_parameter("fsync", False).value)
-        self.executor_kind = str(self.declare_parameter("executor", "events").value)
-        self.progress_period_ns = int(float(self.declare_parameter("progress_period_s", 0.05).value) * 1e9)
-        any_type = ParameterDescriptor(dynamic_typing=True)  # participant:=4 and seed:=7 arrive as integers
-        metadata = {key: str(self.declare_parameter(key, "", any_type).value) for key in RUN_METADATA_KEYS}
+        self.output = p.output or f"rosbag2_{stamp}"
+        self.topics = listed(p.topics)
+        self.exclude = set(listed(p.exclude))
+        self.discovery_period_s = p.discovery_period_s
+        self.qos_depth = p.qos_depth
+        self.executor_kind = p.executor
+        self.progress_period_ns = int(p.progress_period_s * 1e9)
+        metadata = {key: getattr(p, key) for key in RUN_METADATA_KEYS}
         metadata["software_version"] = metadata["software_version"] or f"fluency_logger {SOFTWARE_VERSION}"
-        parameters_file = str(self.declare_parameter("parameters_file", "").value)
-        if parameters_file:
+        if p.parameters_file:
             try:
-                metadata["parameters"] = Path(parameters_file).read_text(encoding="utf-8")
-                metadata["parameters_file"] = parameters_file
+                metadata["parameters"] = Path(p.parameters_file).read_text(encoding="utf-8")
+                metadata["parameters_file"] = p.parameters_file
             except OSError as err:
-                self.get_logger().warning(f"cannot read parameters_file {parameters_file}: {err}")
+                self.get_logger().warning(f"cannot read parameters_file {p.parameters_file}: {err}")
         metadata["start_time_ns"] = str(time.time_ns())
         self.use_sim_time = bool(self.get_parameter("use_sim_time").value)
         self.bag = BagWriter(
             self.output,
-            chunk_size_bytes=chunk_size,
-            flush_period_s=flush_period_s,
+            chunk_size_bytes=p.chunk_size_bytes,
+            flush_period_s=p.flush_period_s,
             run_metadata={k: v for k, v in metadata.items() if v},
-            fsync=fsync,
+            fsync=p.fsync,
         )
         self.lock = threading.Lock()
         self.subscriptions_by_topic: dict[str, object] = {}
@@ -149,6 +135,10 @@ class RecorderNode(Node):
         self.closed = False
         self.progress_pub = None
         self.next_progress_ns = 0
+        # the callbacks only queue; one writer thread writes (write_queue: a slow write never holds the takes)
+        self.writes = WriteQueue(
+            self.write_one, self.written, self.get_logger().warning, p.lag_warning_s, self.write_failed
+        )
         if self.progress_period_ns > 0:
             self.progress_pub = self.create_publisher(
                 Header, "~/progress", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -160,6 +150,7 @@ class RecorderNode(Node):
         self.timer = self.create_timer(
             self.discovery_period_s, self.on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME)
         )
+        self.writes.start()
         self.get_logger().info(
             f"recording {'all topics' if not self.topics else self.topics} to {self.bag.folder}"
         )
@@ -218,20 +209,30 @@ class RecorderNode(Node):
         return self.get_clock().now().nanoseconds if self.use_sim_time else time.time_ns()
 
     def on_message(self, channel_id: int, topic: str, data: bytes) -> None:
-        receive_ns = self.now_ns()
+        """A subscription's raw message: stamped with its receive time and queued for the writer thread."""
         try:
-            with self.lock:
-                if self.closed:
-                    return
-                self.bag.write(channel_id, data, receive_ns)
+            self.writes.put(channel_id, data, self.now_ns())
             self.received[topic] += 1
-            if self.progress_pub is not None and receive_ns >= self.next_progress_ns:
-                self.next_progress_ns = receive_ns + self.progress_period_ns
-                self.publish_progress(receive_ns)
         except Exception as err:  # a callback must never raise: count and report
-            self.errors += 1
-            if self.errors <= 5:
-                self.get_logger().error(f"write failed on {topic}: {err}")
+            self.write_failed(err)
+
+    # -- the writer thread (write_queue) -------------------------------------------------------------------
+    def write_one(self, channel_id: int, data: bytes, receive_ns: int) -> None:
+        with self.lock:
+            if not self.closed:
+                self.bag.write(channel_id, data, receive_ns)
+
+    def written(self, receive_ns: int) -> None:
+        """After a batch: ``~/progress`` = the receive time of the newest message written (at most every
+        progress_period_s of it)."""
+        if self.progress_pub is not None and receive_ns >= self.next_progress_ns:
+            self.next_progress_ns = receive_ns + self.progress_period_ns
+            self.publish_progress(receive_ns)
+
+    def write_failed(self, err: Exception) -> None:
+        self.errors += 1
+        if self.errors <= 5:
+            self.get_logger().error(f"write failed: {err}")
 
     def publish_progress(self, recorded_ns: int) -> None:
         msg = Header()
@@ -250,7 +251,10 @@ class RecorderNode(Node):
 
     # -- shutdown -----------------------------------------------------------------------------------------
     def finish(self) -> dict[str, int]:
-        """Close the bag (summary, metadata.yaml) and log the message counts; idempotent."""
+        """Write what is queued, close the bag (summary, metadata.yaml) and log the message counts;
+        idempotent."""
+        if not self.writes.close(timeout_s=FINISH_TIMEOUT_S):
+            self.get_logger().error(f"the writer did not finish within {FINISH_TIMEOUT_S:.0f} s")
         with self.lock:
             if self.closed:
                 return self.bag.message_counts
@@ -282,10 +286,25 @@ def _make_executor(kind: str):
     return SingleThreadedExecutor()
 
 
+HELP = """usage: recorder [--help] [--ros-args [--params-file FILE] [-p name:=value ...]]
+
+Records the cell's topics into a rosbag2-compatible MCAP bag until SIGINT/SIGTERM (fluency_logger).
+Without a params file the defaults below are used (data/recorder.yaml); a params file must give them all.
+
+parameters (name, type, default, meaning):
+{params}
+"""
+
+
 def main(args=None) -> int:
     """Entry point ``recorder``: record until SIGINT/SIGTERM, then close the bag cleanly; exit status 2
-    when the bag cannot be written (e.g. its folder exists and is not empty)."""
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    on a missing or invalid parameter or when the bag cannot be written (e.g. its folder is not empty)."""
+    argv = list(sys.argv if args is None else args)
+    if wants_help(argv):
+        defaults = load(RecorderParams, recorder_file(), RECORDER_NODE)
+        print(HELP.format(params="\n".join(help_lines(RecorderParams, defaults))))
+        return 0
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
 
     def request_stop(signum, frame) -> None:
@@ -296,13 +315,16 @@ def main(args=None) -> int:
     node = None
     code = 0
     try:
-        node = RecorderNode()
+        node = RecorderNode(argv)
         executor = _make_executor(node.executor_kind)
         executor.add_node(node)
         # spin_once in the main thread: the signal handler runs between callbacks, and no cross-thread
         # executor shutdown is needed (EventsExecutor.shutdown from another thread can deadlock).
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
+    except ParameterError as err:
+        print(f"recorder: invalid parameters: {err}", file=sys.stderr)
+        code = 2
     except BagWriteError as err:
         print(f"recorder: {err}", file=sys.stderr)
         code = 2

@@ -12,47 +12,41 @@ serialise; cheap at camera rate); ``restamp: header`` only patches the leading h
 deserialisation); ``restamp: none`` keeps the recorded stamps, which is right when ``publish_clock`` replays
 the recorded time on ``/clock`` for nodes with ``use_sim_time``.
 
-Parameters: ``bag`` (folder or .mcap, required), ``rate`` (1.0), ``topics`` ([] = all), ``remap``
-(["/from:/to", ...]), ``publish_clock`` (false), ``clock_rate_hz`` (100), ``restamp`` (``all``, ``header``
-or ``none``; default ``all``, or ``none`` with ``publish_clock``), ``loop`` (false), ``start_delay_s``
-(0.5 s for subscribers to match), ``follow_clock`` (false: with ``use_sim_time``, publish each message when
-the node's clock, driven by a live cell's /clock, reaches the message's publish time (its header stamp),
-stamps kept: a recorded sim-time run's skeletons replayed into a fresh sim-time cell arrive at the same
-cell times), ``wait_subscribers`` (0: also wait, up to ``wait_timeout_s`` = 10 s,
-until every publisher has that many subscribers), ``qos_depth`` (100). Remap topics with the usual
-``--ros-args -r /from:=/to`` (it applies to the replay's publishers) or the ``remap`` parameter
-(``["/from:/to"]``; ``:=`` does not parse inside a parameter value). Errors while publishing are logged and
+Parameters: ``logger_params.ReplayParams`` (``replay --help``), their values in the packaged
+``data/replay.yaml`` unless a params file is given, which must then give every one (``node_params``):
+``bag`` (folder or .mcap, required: without it the node exits 2 naming it), ``rate`` (1.0), ``topics``
+([] = all), ``remap`` (["/from:/to", ...]), ``publish_clock`` (false), ``clock_rate_hz`` (100), ``restamp``
+(``all``, ``header``, ``none``, or ``auto``, the default: ``none`` with ``publish_clock``, else ``all``),
+``loop`` (false), ``start_delay_s`` (0.5 s for subscribers to match), ``follow_clock`` (false: with
+``use_sim_time``, publish each message when the node's clock, driven by a live cell's /clock, reaches the
+message's publish time (its header stamp), stamps kept: a recorded sim-time run's skeletons replayed into a
+fresh sim-time cell arrive at the same cell times), ``wait_subscribers`` (0: also wait, up to
+``wait_timeout_s`` = 10 s, until every publisher has that many subscribers), ``qos_depth`` (100). Remap
+topics with the usual ``--ros-args -r /from:=/to`` (it applies to the replay's publishers) or the ``remap``
+parameter (``["/from:/to"]``; ``:=`` does not parse inside a parameter value). A missing or invalid
+parameter, or a bag that cannot be read: one line, exit status 2. Errors while publishing are logged and
 counted, never raised.
 """
 
 from __future__ import annotations
 
 import signal
+import sys
 import threading
 import time
 
 import rclpy
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.signals import SignalHandlerOptions
 
 from .bag_reader import BagError, RawMessage, iter_raw_messages, topic_qos_profiles
 from .cdr import set_stamp, stamp_ns
+from .logger_params import REPLAY_NODE, ReplayParams, listed, parse_remaps, replay_file
+from .node_params import ParameterError, declare_parameters, help_lines, load, wants_help
 from .recorder_node import message_class
 from .ros_time import ns_to_sec_nanosec
-
-
-def parse_remaps(entries: list[str]) -> dict[str, str]:
-    """``["/a:=/b", "/c:/d"]`` -> ``{"/a": "/b", "/c": "/d"}`` (ValueError on a malformed entry)."""
-    remaps: dict[str, str] = {}
-    for entry in entries:
-        source, sep, target = entry.partition(":=") if ":=" in entry else entry.partition(":")
-        if not sep or not source or not target:
-            raise ValueError(f"remap entry {entry!r} is not 'from:=to'")
-        remaps[source] = target
-    return remaps
 
 
 def replay_qos(profiles: list[dict], depth: int) -> QoSProfile:
@@ -87,33 +81,22 @@ def _restamp_all(message, stamp) -> None:
 class ReplayNode(Node):
     """Publishes the messages of a bag (see module docstring)."""
 
-    def __init__(self) -> None:
-        super().__init__("replay")
-        self.bag = str(self.declare_parameter("bag", "").value)
-        self.rate = float(self.declare_parameter("rate", 1.0).value)
-        self.topics = [
-            t for t in (self.declare_parameter("topics", Parameter.Type.STRING_ARRAY).value or []) if t
-        ]
-        self.remaps = parse_remaps(
-            list(self.declare_parameter("remap", Parameter.Type.STRING_ARRAY).value or [])
-        )
-        self.publish_clock = bool(self.declare_parameter("publish_clock", False).value)
-        self.clock_rate_hz = float(self.declare_parameter("clock_rate_hz", 100.0).value)
-        self.restamp = str(self.declare_parameter("restamp", "none" if self.publish_clock else "all").value)
-        self.loop = bool(self.declare_parameter("loop", False).value)
-        self.start_delay_s = float(self.declare_parameter("start_delay_s", 0.5).value)
-        self.wait_subscribers = int(self.declare_parameter("wait_subscribers", 0).value)
-        self.wait_timeout_s = float(self.declare_parameter("wait_timeout_s", 10.0).value)
-        self.qos_depth = int(self.declare_parameter("qos_depth", 100).value)
-        self.follow_clock = bool(self.declare_parameter("follow_clock", False).value)
-        if self.follow_clock:
-            self.restamp = "none"
-        if not self.bag:
-            raise BagError("parameter 'bag' is required (a bag folder or .mcap file)")
-        if self.rate <= 0:
-            raise ValueError("rate must be positive")
-        if self.restamp not in ("all", "header", "none"):
-            raise ValueError("restamp must be 'all', 'header' or 'none'")
+    def __init__(self, argv: list[str] | None = None) -> None:
+        super().__init__(REPLAY_NODE)
+        self.params = p = declare_parameters(self, ReplayParams, replay_file(), REPLAY_NODE, argv)
+        self.bag = p.bag
+        self.rate = p.rate
+        self.topics = listed(p.topics)
+        self.remaps = parse_remaps(listed(p.remap))
+        self.publish_clock = p.publish_clock
+        self.clock_rate_hz = p.clock_rate_hz
+        self.restamp = p.restamp_mode
+        self.loop = p.loop
+        self.start_delay_s = p.start_delay_s
+        self.wait_subscribers = p.wait_subscribers
+        self.wait_timeout_s = p.wait_timeout_s
+        self.qos_depth = p.qos_depth
+        self.follow_clock = p.follow_clock
         self.messages: list[RawMessage] = list(iter_raw_messages(self.bag, self.topics or None))
         if not self.messages:
             raise BagError(f"{self.bag}: nothing to replay for topics {self.topics or 'all'}")
@@ -213,15 +196,32 @@ class ReplayNode(Node):
         self.get_logger().info(f"replay finished: {self.published} published, {self.errors} errors")
 
 
-def main(args=None) -> None:
-    """Entry point ``replay``."""
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+HELP = """usage: replay [--help] --ros-args -p bag:=BAG [--params-file FILE] [-p name:=value ...]
+
+Plays a recorded bag back on its topics, with its timing (fluency_logger). Without a params file the
+defaults below are used (data/replay.yaml) and only bag is needed; a params file must give them all.
+
+parameters (name, type, default, meaning):
+{params}
+"""
+
+
+def main(args=None) -> int:
+    """Entry point ``replay``: 0 once the bag is played (or on SIGINT/SIGTERM); 2 on a missing or invalid
+    parameter or a bag that cannot be read."""
+    argv = list(sys.argv if args is None else args)
+    if wants_help(argv):
+        defaults = load(ReplayParams, replay_file(), REPLAY_NODE, check=False)
+        print(HELP.format(params="\n".join(help_lines(ReplayParams, defaults))))
+        return 0
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *_: stop.set())
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     node = None
+    code = 0
     try:
-        node = ReplayNode()
+        node = ReplayNode(argv)
         from rclpy.executors import SingleThreadedExecutor
 
         executor = SingleThreadedExecutor()
@@ -237,13 +237,18 @@ def main(args=None) -> None:
                 break
             executor.spin_once(timeout_sec=0.05)
         node.play(stop, lambda timeout_s: executor.spin_once(timeout_sec=timeout_s))
+    except ParameterError as err:
+        print(f"replay: invalid parameters: {err}", file=sys.stderr)
+        code = 2
     except (BagError, ValueError, ImportError, AttributeError) as err:
-        print(f"replay: {err}")
+        print(f"replay: {' '.join(str(err).split())}", file=sys.stderr)
+        code = 2
     finally:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+    return code
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -8,11 +8,14 @@ rounded down to a multiple of the camera period, so frames are stamped k / rate_
 every tick of the timer (whose ticks are at those multiples too in sim time) publishes a new frame: in a
 sim-time cell the simulated robot can then wait for the frame of its current time (lockstep).
 
+    ros2 run human_tracker tracker                          # the defaults of data/tracker.yaml
     ros2 run human_tracker tracker --ros-args -p source:=synthetic -p participant:=3 -p path:=test_B
     tracker --help                                          # the parameters, in the project's venv
 
-A source that cannot be built (bad parameter, missing or corrupt recording) makes the node exit with
-status 2 and the reason; callbacks never raise (a failing frame is logged and not published, so the
+Parameters: ``tracker_params.TrackerParams`` (the pattern of ``fluency_logger.node_params``): without a
+params file the packaged ``data/tracker.yaml``, ``-p`` on top; a params file must give every parameter. A
+missing or invalid parameter, or a source that cannot be built (missing or corrupt recording), makes the
+node exit with status 2 and a line naming it; callbacks never raise (a failing frame is logged and not published, so the
 supervisor sees the skeletons stop and stops the robot).
 """
 
@@ -30,19 +33,13 @@ from ssm_interfaces.msg import Skeleton, Skeletons
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
+from fluency_logger.node_params import ParameterError, declare_parameters, help_lines, wants_help
 from fluency_logger.ros_time import s_to_stamp
 from human_tracker.frames import SkeletonFrame
-from human_tracker.tracker_params import (
-    PARAMETERS,
-    TrackerParameterError,
-    TrackerParams,
-    build_source,
-    parameter_defaults,
-)
+from human_tracker.tracker_params import NODE_NAME, TrackerParams, build_source, default_params, tracker_file
 from ssm_supervisor import topics
 from ssm_supervisor.keypoints import KEYPOINT_INDEX, KEYPOINT_NAMES
 
-NODE_NAME = "tracker"
 GRID_EPS = 1e-4  # [camera periods]: a timer tick a few ns before its frame's time still takes that frame
 WARN_THROTTLE_S = 2.0
 MARKER_LIFETIME_S = 0.2
@@ -59,9 +56,12 @@ BONES = (  # COCO-18 limbs (OpenPose pairs)
 HELP = """tracker: publishes ssm_interfaces/Skeletons (frame panda_link0) on {sk} at the camera rate,
 and optionally visualization_msgs/MarkerArray on {mk}.
 
-usage: tracker [--help] [--ros-args -p name:=value ...]
+usage: tracker [--help] [--ros-args [--params-file FILE] [-p name:=value ...]]
 
-parameters (name, default, meaning):
+Without a params file the defaults below are used (data/tracker.yaml, each with its source); a params file
+must give every parameter. A missing or invalid one: a line naming it, exit status 2.
+
+parameters (name, type, default, meaning):
 {params}
 """
 
@@ -114,17 +114,9 @@ def skeleton_markers(frame: SkeletonFrame, stamp: Time) -> MarkerArray:
 
 
 class TrackerNode(Node):
-    def __init__(self, **node_kwargs):
+    def __init__(self, argv: list[str] | None = None, **node_kwargs):
         super().__init__(NODE_NAME, **node_kwargs)
-        defaults = parameter_defaults()
-        values = {}
-        for name, default in defaults.items():
-            self.declare_parameter(name, default)
-            values[name] = self.get_parameter(name).value
-        try:
-            self.params = TrackerParams(**{k: type(defaults[k])(v) for k, v in values.items()})
-        except (TypeError, ValueError) as e:
-            raise TrackerParameterError(f"bad parameter type: {e}") from e
+        self.params = declare_parameters(self, TrackerParams, tracker_file(), NODE_NAME, argv)
         self.source = build_source(self.params)
         for note in self.source.notes:
             self.get_logger().warning(note)
@@ -198,19 +190,20 @@ class TrackerNode(Node):
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv if argv is None else argv)
-    user_args = argv[1 : argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
-    if "-h" in user_args or "--help" in user_args:
-        defaults = parameter_defaults()
-        lines = [f"  {n:24s} {defaults[n]!r:12s} {PARAMETERS[n]}" for n in defaults]
+    if wants_help(argv):
+        lines = help_lines(TrackerParams, default_params())
         print(HELP.format(sk=topics.SKELETONS, mk=topics.SKELETON_MARKERS, params="\n".join(lines)))
         return 0
     rclpy.init(args=argv)
     node = None
     try:
         try:
-            node = TrackerNode()
-        except Exception as exc:  # bad parameters, sources, recordings: say why and exit
-            print(f"tracker: cannot start: {exc}", file=sys.stderr)
+            node = TrackerNode(argv)
+        except ParameterError as exc:
+            print(f"tracker: invalid parameters: {exc}", file=sys.stderr)
+            return 2
+        except Exception as exc:  # sources, recordings: say why and exit
+            print(f"tracker: cannot start: {' '.join(str(exc).split())}", file=sys.stderr)
             return 2
         rclpy.spin(node)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):

@@ -130,6 +130,36 @@ def _explicit_calibration(spec) -> np.ndarray:
     return resolve_calibration(spec, np.eye(4))
 
 
+def camera_keypoints(
+    truth_m: np.ndarray,
+    scene: cam.Scene,
+    camera: cam.CameraModel,
+    t_base_cam_est: np.ndarray,
+    surface_to_joint_m: np.ndarray,
+    seed: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The camera pipeline on true keypoints (F, P, 18, 3) in panda_link0: the 2D detector, the depth
+    window around each keypoint, back-projection, then the calibrated pose T_base_cam (the estimate, not the
+    truth). Returns keypoints (F, P, 18, 3) [m], confidence (F, P, 18) and status codes (F, P, 18)."""
+    det = cam.detect_keypoints(scene, truth_m, surface_to_joint_m, camera.intrinsics, camera.detector, seed)
+    bp_params = camera.backprojection
+    win = cam.window_depths_from_scene(
+        scene, det.uv_px, camera.intrinsics, camera.depth, bp_params.window_px, seed
+    )
+    bp = cam.backproject(
+        det.uv_px,
+        det.score,
+        win,
+        camera.intrinsics,
+        camera.depth.unit_m,
+        bp_params,
+        surface_to_joint_m,
+        det.status,
+        camera.depth.noise_c_per_m,
+    )
+    return cam.transform_points(t_base_cam_est, bp.points_m), bp.confidence, bp.status
+
+
 class SyntheticSource(SkeletonSource):
     """Participants walking a path, optionally seen through the camera pipeline."""
 
@@ -212,24 +242,10 @@ class SyntheticSource(SkeletonSource):
             conf = np.ones(truth.shape[:3], dtype=np.float32)
             status = np.zeros(truth.shape[:3], dtype=np.uint8)
             return FrameArrays(idx, t, truth.copy(), conf, status, truth)
-        det = self.detect(truth, scene)
-        bp_params = self.camera.backprojection
-        win = cam.window_depths_from_scene(
-            scene, det.uv_px, self.camera.intrinsics, self.camera.depth, bp_params.window_px, self.seed
+        kp, conf, status = camera_keypoints(
+            truth, scene, self.camera, self.t_base_cam_est, self._surface, self.seed
         )
-        bp = cam.backproject(
-            det.uv_px,
-            det.score,
-            win,
-            self.camera.intrinsics,
-            self.camera.depth.unit_m,
-            bp_params,
-            self._surface,
-            det.status,
-            self.camera.depth.noise_c_per_m,
-        )
-        kp = cam.transform_points(self.t_base_cam_est, bp.points_m)
-        return FrameArrays(idx, t, kp, bp.confidence, bp.status, truth)
+        return FrameArrays(idx, t, kp, conf, status, truth)
 
     def _chunk(self, c: int) -> FrameArrays:
         arr = self._chunks.get(c)

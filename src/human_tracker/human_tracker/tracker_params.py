@@ -1,62 +1,69 @@
 """Parameters of the ``tracker`` node and the source they build (pure: no rclpy, testable).
 
-Every parameter with its type, default and meaning is in ``PARAMETERS`` (the node declares them typed
-and prints them for ``--help``); ``build_source`` turns a ``TrackerParams`` into a ``SkeletonSource``.
+The pattern of every node (``fluency_logger.node_params``, as the supervisor's): ``TrackerParams`` holds
+every parameter, typed, each with its help text (the node declares them typed and prints them for
+``--help``), and no defaults: their values, each with its source, are in the packaged ``data/tracker.yaml``,
+used when no params file is given (``default_params``). ``check_params`` names the offending parameter;
+``build_source`` turns a ``TrackerParams`` into a ``SkeletonSource``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
+from pathlib import Path
 
+from fluency_logger.node_params import ParameterError, load, packaged_file, param
 from human_tracker import camera as cam
-from human_tracker.participants import DEFAULT_COHORT_SEED, participant
+from human_tracker.participants import participant
 from human_tracker.sources import SOURCE_KINDS, SkeletonSource, SourceError, make_source
 
+NODE_NAME = "tracker"
 
-class TrackerParameterError(ValueError):
+
+class TrackerParameterError(ParameterError):
     """A parameter value that cannot work; the message names the parameter."""
 
 
 @dataclass(frozen=True)
 class TrackerParams:
-    source: str = "synthetic"
-    participant: int = 0
-    cohort_seed: int = DEFAULT_COHORT_SEED
-    path: str = "test_A"
-    seed: int = 0
-    camera_pipeline: bool = False
-    camera_file: str = ""
-    calibration_file: str = ""
-    file: str = ""
-    loop: bool = True
-    rate_hz: float = 30.0
-    publish_markers: bool = True
-    stop_publishing_after_s: float = -1.0
+    source: str = param(
+        f"skeleton source: one of {', '.join(SOURCE_KINDS)} (none: empty Skeletons, nobody in view)"
+    )
+    participant: int = param("synthetic: index of the participant in the cohort (0-based)")
+    cohort_seed: int = param("synthetic: seed of the participant cohort")
+    path: str = param("synthetic: human path of data/paths.yaml (test_A, test_B, test_A_across)")
+    seed: int = param("synthetic: seed of the camera noise (and of a simulated calibration)")
+    camera_pipeline: bool = param(
+        "synthetic: true = through the camera model (2D detection, depth, back-projection)"
+    )
+    camera_file: str = param("camera model and true pose YAML ('' = the package's data/camera.yaml)")
+    calibration_file: str = param(
+        "camera-to-base calibration YAML (human-tracker-calibrate); synthetic: '' = true pose, 'synthetic' ="
+        " simulated ArUco calibration; required for recorded_depth"
+    )
+    file: str = param("recorded sources: the recording (.csv, .json, .mcap)")
+    loop: bool = param("recorded sources: start again at the end (false: stop publishing at the end)")
+    rate_hz: float = param("publishing rate [Hz] (the camera's frame rate)")
+    publish_markers: bool = param("also publish the skeletons as a MarkerArray on /human/markers")
+    stop_publishing_after_s: float = param(
+        "fault injection: stop publishing this long after the start (< 0: never)"
+    )
+
+    def validate(self) -> None:
+        check_params(self)
 
 
-PARAMETERS: dict[str, str] = {
-    "source": f"skeleton source: one of {', '.join(SOURCE_KINDS)} (none: empty Skeletons, nobody in view)",
-    "participant": "synthetic: index of the participant in the cohort (0-based)",
-    "cohort_seed": "synthetic: seed of the participant cohort (the study's cohort: 2024)",
-    "path": "synthetic: human path of data/paths.yaml (test_A, test_B, test_A_across)",
-    "seed": "synthetic: seed of the camera noise (and of a simulated calibration)",
-    "camera_pipeline": "synthetic: true = through the camera model (2D detection, depth, back-projection)",
-    "camera_file": "camera model and true pose YAML (default: the package's data/camera.yaml)",
-    "calibration_file": "camera-to-base calibration YAML (human-tracker-calibrate); synthetic: ''"
-    " = true pose, 'synthetic' = simulated ArUco calibration; required for recorded_depth",
-    "file": "recorded sources: the recording (.csv, .json, .mcap)",
-    "loop": "recorded sources: start again at the end (false: stop publishing at the end)",
-    "rate_hz": "publishing rate [Hz] (the camera's frame rate: 30)",
-    "publish_markers": "also publish the skeletons as a MarkerArray on /human/markers",
-    "stop_publishing_after_s": "fault injection: stop publishing this long after the start (< 0: never)",
-}
+def tracker_file() -> Path:
+    """The packaged ``data/tracker.yaml``: every parameter's default, with its source."""
+    return packaged_file("human_tracker", NODE_NAME)
 
 
-def parameter_defaults() -> dict:
-    """Name -> default value of every parameter."""
-    d = TrackerParams()
-    return {f.name: getattr(d, f.name) for f in fields(TrackerParams)}
+def default_params(**changes) -> TrackerParams:
+    """The packaged defaults (``data/tracker.yaml``), with some parameters changed (validated)."""
+    defaults = load(TrackerParams, tracker_file(), NODE_NAME)
+    return check_params(dataclasses.replace(defaults, **changes)) if changes else defaults
 
 
 def check_params(p: TrackerParams) -> TrackerParams:

@@ -14,7 +14,7 @@ import pytest
 from human_tracker import calibrate_cli, record_cli
 from human_tracker.calibration import load_calibration
 from human_tracker.sources import RecordedSkeletonSource
-from human_tracker.tracker_params import TrackerParameterError, TrackerParams, build_source, check_params
+from human_tracker.tracker_params import TrackerParameterError, build_source, default_params
 
 
 def _tracker() -> str:
@@ -22,20 +22,20 @@ def _tracker() -> str:
 
 
 def test_parameters_are_checked_and_build_the_source(tmp_path) -> None:
-    src = build_source(TrackerParams(participant=2, path="test_B"))
+    src = build_source(default_params(participant=2, path="test_B"))
     assert src.name == "synthetic" and src.path.name == "test_B"
-    empty = build_source(TrackerParams(source="none"))
+    empty = build_source(default_params(source="none"))
     assert empty.frame_at(1.0).people == () and empty.frame_at(1.0).index == 30
     with pytest.raises(TrackerParameterError, match="source must be"):
-        check_params(TrackerParams(source="kinect"))
+        default_params(source="kinect")
     with pytest.raises(TrackerParameterError, match="'file'"):
-        check_params(TrackerParams(source="recorded_skeleton"))
+        default_params(source="recorded_skeleton")
     with pytest.raises(TrackerParameterError, match="calibration_file"):
-        check_params(TrackerParams(source="recorded_depth", file="x.mcap"))
+        default_params(source="recorded_depth", file="x.mcap")
     with pytest.raises(TrackerParameterError, match="rate_hz"):
-        check_params(TrackerParams(rate_hz=0.0))
+        default_params(rate_hz=0.0)
     with pytest.raises(ValueError, match="does not exist"):
-        build_source(TrackerParams(source="recorded_skeleton", file=str(tmp_path / "none.csv")))
+        build_source(default_params(source="recorded_skeleton", file=str(tmp_path / "none.csv")))
 
 
 def test_help_prints_every_parameter() -> None:

@@ -97,10 +97,10 @@ def test_node_in_sim_time_publishes_clock_and_exits_when_done(ros_node, spin, pr
 
     clocks = []
     ros_node.create_subscription(Clock, "/clock", lambda m: clocks.append(m.clock.sec), 10)
-    args = ["-p", "rate:=0.0", "-p", "exit_on_done:=true", "-p", "wait_for_clear:=false"]
+    args = ["-p", "rate:=0", "-p", "exit_on_done:=true", "-p", "wait_for_clear:=false"]  # 0: ints are doubles
     args += [
         "-p",
-        "watchdog_timeout_s:=0.0",
+        "watchdog_timeout_cycles:=0",
         "-p",
         "missing_stop_timeout_s:=0.0",
         "-p",
@@ -112,3 +112,63 @@ def test_node_in_sim_time_publishes_clock_and_exits_when_done(ros_node, spin, pr
     assert proc.returncode == 0, processes.output(proc)
     assert "T-TIME 30.000 s" in processes.output(proc)
     assert clocks and max(clocks) >= 1
+
+
+@pytest.mark.ros
+def test_node_starts_without_arguments_and_publishes(ros_node, spin, processes) -> None:
+    """No parameter file, no -p: the packaged values (the sim section of ssm_bringup's cell.yaml)."""
+    from sensor_msgs.msg import JointState
+    from ssm_interfaces.msg import TaskStatus
+
+    got = {"js": 0, "status": None}
+    ros_node.create_subscription(
+        JointState, "/joint_states", lambda m: got.__setitem__("js", got["js"] + 1), 10
+    )
+    ros_node.create_subscription(TaskStatus, "/panda/task_status", lambda m: got.__setitem__("status", m), 10)
+    proc = processes.start(_sim_executable(), name="sim_no_args")
+    assert spin(
+        ros_node, lambda: proc.poll() is not None or (got["js"] > 100 and got["status"] is not None), 30.0
+    )
+    assert proc.poll() is None, processes.output(proc)
+    assert got["status"].task_name == "test_A" and got["status"].state_name == "stopped"  # waits for a clear
+    assert processes.stop(proc) in (0, -2), processes.output(proc)
+
+
+def _sim_file(tmp_path: Path, drop: str = "", replace: tuple[str, str] = ("", "")) -> Path:
+    """The packaged sim section as a parameter file, without the line of ``drop`` or with a replacement."""
+    from panda_sim_bridge.sim_params import packaged_file
+
+    lines = packaged_file().read_text().splitlines()
+    start = lines.index("sim:")
+    end = next(
+        (i for i in range(start + 1, len(lines)) if lines[i] and not lines[i][0].isspace()), len(lines)
+    )
+    section = [line for line in lines[start:end] if not (drop and line.strip().startswith(drop + ":"))]
+    text = "\n".join(section).replace(*replace) if replace[0] else "\n".join(section)
+    path = tmp_path / "sim.yaml"
+    path.write_text(text + "\n")
+    return path
+
+
+@pytest.mark.parametrize(
+    "drop, replace, named",
+    [
+        ("lockstep_timeout_s", ("", ""), "missing parameter(s): lockstep_timeout_s"),
+        ("", ("mode: kinematic", "mode: rigid"), "mode must be one of"),
+        ("", ("watchdog_timeout_cycles: 2", "watchdog_timeout_cycles: two"), "watchdog_timeout_cycles"),
+    ],
+)
+def test_incomplete_or_invalid_parameter_file_exits_2_naming_the_parameter(
+    tmp_path, processes, drop, replace, named
+) -> None:
+    proc = processes.start(
+        _sim_executable(),
+        "--ros-args",
+        "--params-file",
+        str(_sim_file(tmp_path, drop, replace)),
+        name="sim_bad",
+    )
+    assert proc.wait(timeout=60) == 2, processes.output(proc)
+    out = processes.output(proc).strip()
+    assert named in out and "Traceback" not in out, out
+    assert len(out.splitlines()) == 1, out

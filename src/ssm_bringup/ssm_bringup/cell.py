@@ -4,7 +4,9 @@ The launcher (``ssm-cell``, this environment) and the launch file (``launch/cell
 installs) both build their processes from :func:`cell_nodes`, so they start the same executables with the
 same parameter files. Parameter files: the approach file (``optimal.yaml``, ``linear_search.yaml``,
 ``static.yaml``: the supervisor's every parameter) and ``cell.yaml`` (the other nodes' settings for the
-cell); the options of a run (approach, test, participant, rate, ...) are given on top as ``-p`` values.
+cell); the options of a run (approach, test, participant, rate, ...) are given on top as ``-p`` values. The
+tracker, recorder and replay get their packaged defaults file first (``data/<node>.yaml``: a params file
+must give every parameter, ``fluency_logger.node_params``), then ``cell.yaml``'s settings on top.
 """
 
 from __future__ import annotations
@@ -73,7 +75,7 @@ class NodeSpec:
     name: str
     package: str
     executable: str
-    params_files: tuple[str, ...]  # file names in ssm_bringup/config
+    params_files: tuple[str, ...]  # file names in ssm_bringup/config, or absolute paths
     parameters: dict  # -p overrides, in order
 
     def ros_args(self, config_dir: Path) -> list[str]:
@@ -97,16 +99,29 @@ def ros_value(value) -> str:
     return str(value)
 
 
+def node_defaults(package: str, node: str) -> str:
+    """The packaged parameter file of a node (``<package>/data/<node>.yaml``, absolute): every parameter."""
+    from fluency_logger.node_params import packaged_file
+
+    return str(packaged_file(package, node))
+
+
 def approach_file(options: CellOptions) -> str:
     return f"{options.approach}.yaml"
 
 
+def supervisor_params_path(options: CellOptions) -> Path:
+    """The approach file of the run (the supervisor's parameters)."""
+    from ssm_bringup.config import config_path
+
+    return config_path(approach_file(options))
+
+
 def supervisor_period_s(options: CellOptions) -> float:
     """The supervisor's cycle period [s] in the approach file (timing.rate_hz, its one home)."""
-    from ssm_bringup.config import config_path
     from ssm_supervisor.params import load_params
 
-    return load_params(config_path(approach_file(options))).timing.period_s
+    return load_params(supervisor_params_path(options)).timing.period_s
 
 
 def cell_settings(node: str) -> dict:
@@ -130,7 +145,9 @@ def cell_nodes(options: CellOptions) -> list[NodeSpec]:
         "seed": str(options.seed),
         **sim_time,
     }
-    sim = {"task": task, "mode": options.mode, "rate": float(options.rate)}
+    # the robot's watchdog (supervisor periods), t_s,wc and t_r: from the supervisor's file of this run
+    sim = {"task": task, "mode": options.mode, "rate": float(options.rate),
+           "supervisor_params_file": str(supervisor_params_path(options))}  # fmt: skip
     if options.approach == "speed_scaling":  # the robot follows /ssm/speed_override (and stops without it)
         sim["speed_override"] = True
     if options.sim_time:  # no step past a cycle's start before its status, nor far ahead of the skeletons
@@ -150,13 +167,27 @@ def cell_nodes(options: CellOptions) -> list[NodeSpec]:
         tracker["source"] = "none"
     elif options.human == "recorded":
         tracker.update(source="recorded_skeleton", file=options.human_file, loop=False)
-    human = NodeSpec("tracker", "human_tracker", "tracker", (CELL_FILE,), tracker)
+    human = NodeSpec(
+        "tracker", "human_tracker", "tracker", (node_defaults("human_tracker", "tracker"), CELL_FILE), tracker
+    )
     if options.human == "replay":
         replay = {"bag": options.human_file, "topics": ["/human/skeletons"], "follow_clock": options.sim_time,
                   "restamp": "none" if options.sim_time else "all", **sim_time}  # fmt: skip
-        human = NodeSpec("replay", "fluency_logger", "replay", (CELL_FILE,), replay)
+        human = NodeSpec(
+            "replay",
+            "fluency_logger",
+            "replay",
+            (node_defaults("fluency_logger", "replay"), CELL_FILE),
+            replay,
+        )
     nodes = [
-        NodeSpec("recorder", "fluency_logger", "recorder", (CELL_FILE,), recorder),
+        NodeSpec(
+            "recorder",
+            "fluency_logger",
+            "recorder",
+            (node_defaults("fluency_logger", "recorder"), CELL_FILE),
+            recorder,
+        ),
         NodeSpec("sim", "panda_sim_bridge", "sim", (CELL_FILE,), sim),
         NodeSpec("supervisor", "ssm_supervisor", "supervisor", (approach_file(options),), supervisor),
         human,

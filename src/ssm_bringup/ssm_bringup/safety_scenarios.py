@@ -54,6 +54,7 @@ FAMILIES: tuple[str, ...] = (
     "walk_past",
     "stature",
     "occlusion",
+    "camera",
     "two_people",
 )
 
@@ -241,6 +242,7 @@ class Scenario:
     people: tuple[PersonMotion, ...]
     bursts: tuple[Burst, ...] = ()
     notes: dict = field(default_factory=dict)
+    camera: bool = False  # True: the skeletons come through the camera pipeline (family "camera")
 
 
 # ----- geometry helpers ---------------------------------------------------------------------------------
@@ -486,17 +488,47 @@ def _stature_family(rng, cfg, fam, seed) -> Scenario:
     return Scenario("stature", seed, task, s0, True, fam["duration_s"], (p,))
 
 
-def _occlusion(rng, cfg, fam, seed) -> Scenario:
-    task, s0 = _task_and_phase(rng, cfg, fam["duration_s"])
-    p = _reach_person(rng, cfg, fam, task, s0, 0)
+def _bursts(rng, fam, person_id: int = 0) -> tuple[Burst, ...]:
+    """``fam["bursts"]`` drop-out bursts of ``fam["parts"]``, each ``fam["burst_s"]`` long."""
     parts = sorted(fam["parts"])
     bursts = []
     for _ in range(int(rng.integers(fam["bursts"][0], fam["bursts"][1] + 1))):
         part = parts[int(rng.integers(0, len(parts)))]
         length = _u(rng, fam["burst_s"])
         start = float(rng.uniform(0.0, max(fam["duration_s"] - length, 0.0)))
-        bursts.append(Burst(0, part, start, length))
-    return Scenario("occlusion", seed, task, s0, True, fam["duration_s"], (p,), tuple(bursts))
+        bursts.append(Burst(person_id, part, start, length))
+    return tuple(bursts)
+
+
+def _occlusion(rng, cfg, fam, seed) -> Scenario:
+    task, s0 = _task_and_phase(rng, cfg, fam["duration_s"])
+    p = _reach_person(rng, cfg, fam, task, s0, 0)
+    return Scenario("occlusion", seed, task, s0, True, fam["duration_s"], (p,), _bursts(rng, fam))
+
+
+def in_camera_view(p: PersonMotion, times_s, cfg: dict) -> bool:
+    """Whether the neck and both hips of ``p`` project into the camera image at every one of ``times_s``
+    (the camera of human_tracker's ``data/camera.yaml``, at its true pose)."""
+    from human_tracker import camera as cam
+
+    model, t_base_cam = cam.load_camera()
+    kp, _ = p.keypoints(np.asarray(times_s, dtype=float), cfg)
+    pts = kp[:, [KEYPOINT_INDEX[k] for k in ("neck", "right_hip", "left_hip")]]
+    uv, z = cam.project(cam.transform_points(cam.invert_transform(t_base_cam), pts), model.intrinsics)
+    return bool((cam.in_image(uv, model.intrinsics) & (z > 0.0)).all())
+
+
+def _camera(rng, cfg, fam, seed) -> Scenario:
+    """A reach over the table (as ``reach_over_table``) seen through the camera pipeline: its noise, its
+    occlusions (the table, the person's own body) and drop-out bursts on top. One camera covers one side of
+    the cell, so the person is drawn again (up to ``view_tries`` times) until the camera sees the body at the
+    start and at the end of the episode: a person the sensor cannot see is outside what any SSM covers."""
+    task, s0 = _task_and_phase(rng, cfg, fam["duration_s"])
+    people = (_reach_person(rng, cfg, fam, task, s0, 0) for _ in range(int(fam["view_tries"])))
+    p = next((p for p in people if in_camera_view(p, (0.0, fam["duration_s"]), cfg)), None)
+    if p is None:
+        raise ScenarioError(f"camera:{seed}: no person in the camera's view in {fam['view_tries']} tries")
+    return Scenario("camera", seed, task, s0, True, fam["duration_s"], (p,), _bursts(rng, fam), camera=True)
 
 
 def _two_people(rng, cfg, fam, seed) -> Scenario:
@@ -517,6 +549,7 @@ _BUILDERS = {
     "walk_past": _walk_past,
     "stature": _stature_family,
     "occlusion": _occlusion,
+    "camera": _camera,
     "two_people": _two_people,
 }
 

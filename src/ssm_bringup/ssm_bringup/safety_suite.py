@@ -31,15 +31,20 @@ from dataclasses import dataclass
 import numpy as np
 
 from fluency_logger.metrics import true_runs
+from human_tracker import camera as cam
+from human_tracker.body import load_body_constants, surface_to_joint_m
 from human_tracker.frames import Person, SkeletonFrame
+from human_tracker.paths import load_floor_plan
+from human_tracker.sources import camera_keypoints, resolve_calibration
 from panda_sim_bridge.executor import ExecutorConfig
 from panda_sim_bridge.segments import MODES
 from panda_sim_bridge.sim_step import RobotSim
 from panda_sim_bridge.tasks import load_task
 from ssm_bringup.batch_run import CONSTANT_CLOCK, CellLoop, Recorder, shared_model
 from ssm_bringup.config import config_path
-from ssm_bringup.safety_body import TRUE_CAPSULE_NAMES, true_capsule_radii
+from ssm_bringup.safety_body import TRUE_CAPSULE_NAMES, true_capsule_radii, true_capsules
 from ssm_bringup.safety_scenarios import Scenario, load_safety_config, scenario
+from ssm_bringup.study_plan import load_design
 from ssm_supervisor.cycle import CycleInputs, StepOutput, Supervisor, no_people
 from ssm_supervisor.distances import closest_points
 from ssm_supervisor.keypoints import KEYPOINT_INDEX, NUM_KEYPOINTS
@@ -77,7 +82,8 @@ class EpisodeSpec:
 # ----- the people's skeletons ------------------------------------------------------------------------------
 class ScriptedSource:
     """Camera frames of the scripted people (``human_tracker`` source interface: ``frame_index_at``,
-    ``frame``): frame k captured at k / fps, true keypoints with confidence 1, bursts as confidence 0."""
+    ``frame``): frame k captured at k / fps, true keypoints with confidence 1 (or, for a camera scenario,
+    the keypoints, confidences and codes of human_tracker's camera pipeline), bursts as confidence 0."""
 
     def __init__(self, sc: Scenario, cfg: dict, fps: float = 30.0):
         self.frame_period_s = 1.0 / fps
@@ -85,10 +91,15 @@ class ScriptedSource:
         t = np.arange(n) * self.frame_period_s
         self.t_s = t
         parts = cfg["families"]["occlusion"]["parts"]
+        truth = [p.keypoints(t, cfg) for p in sc.people]
+        if sc.camera:
+            seen, confidence = camera_view(sc, cfg, truth)
+        else:
+            seen = [kp for kp, _ in truth]
+            confidence = [np.ones((n, NUM_KEYPOINTS)) for _ in truth]
         people = []
-        for p in sc.people:
-            kp, _ = p.keypoints(t, cfg)
-            conf = np.ones((n, NUM_KEYPOINTS))
+        for p, kp, conf in zip(sc.people, seen, confidence, strict=True):
+            conf = np.array(conf, dtype=float)
             present = np.ones(n, dtype=bool)
             for b in sc.bursts:
                 if b.person_id != p.person_id:
@@ -115,6 +126,36 @@ class ScriptedSource:
         return SkeletonFrame(int(index), float(self.t_s[index]), people)
 
 
+def camera_view(sc: Scenario, cfg: dict, truth) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """The scripted people's keypoints (n, 18, 3) and confidences (n, 18) through human_tracker's camera
+    pipeline (``sources.camera_keypoints``): the scene is their eight true capsules with surface radii
+    (``camera`` in data/safety.yaml), the table and the floor; the noise seed is the episode's seed."""
+    model, t_true = cam.load_camera()
+    plan = load_floor_plan()
+    tb = plan.table
+    kps = np.stack([kp for kp, _ in truth], axis=1)  # (n, P, 18, 3)
+    caps = np.concatenate([true_capsules(kp, tips) for kp, tips in truth], axis=1)  # (n, 8 P, 2, 3)
+    scene = cam.Scene(
+        caps,
+        np.concatenate([_surface_radii(cfg, p.stature_m) for p in sc.people]),
+        t_true,
+        np.arange(kps.shape[0]),
+        plan.floor_z_m,
+        (tb.x_min_m, tb.x_max_m, tb.y_min_m, tb.y_max_m, plan.floor_z_m, tb.top_z_m),
+    )
+    t_est = resolve_calibration(cfg["camera"]["calibration"], t_true, sc.seed)
+    kp, conf, _ = camera_keypoints(kps, scene, model, t_est, surface_to_joint_m(), sc.seed)
+    return [kp[:, i] for i in range(len(truth))], [conf[:, i] for i in range(len(truth))]
+
+
+def _surface_radii(cfg: dict, stature_m: float) -> np.ndarray:
+    """Surface radii (8,) [m] of ``TRUE_CAPSULE_NAMES`` for the depth camera (data/safety.yaml ``camera``)."""
+    k = load_body_constants()
+    head = 0.5 * float(cfg["body"]["head_breadth"]) * stature_m
+    limbs = [k.upper_arm_radius_m, k.upper_arm_radius_m, k.forearm_radius_m, k.forearm_radius_m]
+    return np.array([head, cfg["camera"]["trunk_surface_radius_m"], *limbs, k.hand_radius_m, k.hand_radius_m])
+
+
 # ----- the contact probe --------------------------------------------------------------------------------------
 class TrueBodyProbe:
     """Clearance [m] of the true body (module docstring) at the check instants, every ``period_s``.
@@ -128,8 +169,6 @@ class TrueBodyProbe:
         self.period_s = float(cfg["check"]["period_s"])
         n = int(math.ceil(sc.duration_s / self.period_s)) + 2
         t = np.arange(n) * self.period_s
-        from ssm_bringup.safety_body import true_capsules
-
         segs = [true_capsules(*p.keypoints(t, cfg)) for p in sc.people]
         self.segments = np.stack(segs, axis=1)  # (n, P, 8, 2, 3)
         hand_r = getattr(params.capsules, "hand_radius_m", None)
@@ -241,6 +280,9 @@ def _run(spec: EpisodeSpec, keep_timeline: bool) -> dict:
     cfg = load_safety_config()
     sc = scenario(spec.family, spec.seed, cfg)
     params = approach_params(spec.approach)
+    if sc.camera:  # the camera's position uncertainty Z_d in xi, as the study's camera runs (study.yaml)
+        z_d = float(load_design().run["camera_position_uncertainty_m"])
+        params = with_values(params, {"zones.xi_m": params.zones.xi_m + z_d})
     model = shared_model(params.stop_time.friction)
     supervisor = Supervisor(params, model=model)
     sim = RobotSim(
@@ -296,7 +338,7 @@ def _summary(spec, sc, cfg, sim, loop, rec, probe, names, keep_timeline) -> dict
         "min_clearance_m": float(gap.min()) if gap.size else None,
         "cycles": cycles,
         "fault_cycles": int(loop.fault_cycles),
-        "fault_reasons": dict(loop.fault_reasons),
+        "fault_codes": dict(loop.fault_codes),
         "stops": int(sim.status().stops),
         "stop_causes": dict(loop.stop_causes),
         "events": events[:5],

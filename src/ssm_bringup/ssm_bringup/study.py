@@ -42,6 +42,7 @@ from ssm_bringup.study_plan import (
     PlanOptions,
     StudyDesign,
     StudyPlanError,
+    approaches_run,
     load_design,
     path_min_distance_to_base_m,
     per_test,
@@ -178,7 +179,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="build/study", help="output folder (results.json, report.md, PNGs)")
     p.add_argument("--tests", nargs="+", default=None, help="tests to run (default: A B)")
     p.add_argument(
-        "--approaches", nargs="+", type=int, default=None, help="approaches (default: each test's)"
+        "--approaches",
+        nargs="+",
+        type=int,
+        default=None,
+        help="approaches (default: each test's, study.yaml); a test runs those of its own among them",
     )
     p.add_argument(
         "--jobs",
@@ -294,7 +299,7 @@ def run_study(
     ``backend``: where the runs go (default: local processes, the results file ``<out>/runs.jsonl``)."""
     specs = plan_runs(design, options)
     paper = load_paper_results(paper_results)
-    tests = {t: tuple(options.approaches or design.tests[t].approaches) for t in options.tests}
+    tests = {t: approaches_run(design.tests[t], options.approaches) for t in options.tests}
     design_dict = _design_dict(design, options, tests)  # before any run: checks the task and path files
     jobs = max(1, min(int(jobs or available_cores()), len(specs)))
     backend = backend or Backend()

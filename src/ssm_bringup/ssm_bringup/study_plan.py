@@ -130,6 +130,12 @@ def per_test(values: tuple[tuple[str, str], ...], test: str, default: str) -> st
     return by_test.get(test, by_test.get("*", default))
 
 
+def approaches_run(test: TestDesign, wanted: tuple[int, ...] | None) -> tuple[int, ...]:
+    """The approaches of ``test`` that the study runs: all of the design's, or those of them in ``wanted``
+    (``--approaches 1 2 3``: the paper's, Approach 3 in Test A only, as in the paper)."""
+    return test.approaches if wanted is None else tuple(a for a in test.approaches if a in wanted)
+
+
 def plan_runs(design: StudyDesign, options: PlanOptions) -> list[RunSpec]:
     """Every run of the study, participant by participant, each participant's runs in their session order."""
     if options.participants < 1:
@@ -139,6 +145,10 @@ def plan_runs(design: StudyDesign, options: PlanOptions) -> list[RunSpec]:
         raise StudyPlanError(f"unknown test(s) {unknown}; the design has {sorted(design.tests)}")
     if options.approaches is not None and any(a not in APPROACH_NAMES for a in options.approaches):
         raise StudyPlanError(f"approaches must be among {sorted(APPROACH_NAMES)}, got {options.approaches}")
+    if not any(approaches_run(design.tests[t], options.approaches) for t in options.tests):
+        raise StudyPlanError(
+            f"no run: the tests {list(options.tests)} have none of the approaches {options.approaches}"
+        )
     run = design.run
     camera = bool(run.get("camera", False) if options.camera is None else options.camera)
     # camera runs: xi includes the sensor's position uncertainty Z_d (an explicit --set zones.xi_m wins)
@@ -161,7 +171,7 @@ def plan_runs(design: StudyDesign, options: PlanOptions) -> list[RunSpec]:
     )
     specs = []
     for p in range(int(options.participants)):
-        runs = [(t, a) for t in options.tests for a in (options.approaches or design.tests[t].approaches)]
+        runs = [(t, a) for t in options.tests for a in approaches_run(design.tests[t], options.approaches)]
         for order, (test_name, approach) in enumerate(session_order(p, runs, design.order_seed), start=1):
             test = design.tests[test_name]
             params_file = (

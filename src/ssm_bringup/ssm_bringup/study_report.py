@@ -63,7 +63,8 @@ def figure_name(test: str) -> str:
 
 
 def write_figures(results: dict, out: Path) -> dict[str, Path]:
-    """Box plots per test (Figs. 5 and 6 layout); returns test -> PNG path."""
+    """Box plots per test (Figs. 5 and 6 layout) with the paper's mean ± SD beside each box; returns test ->
+    PNG path."""
     paths = {}
     for name, t in results["tests"].items():
         values = {
@@ -72,9 +73,21 @@ def write_figures(results: dict, out: Path) -> dict[str, Path]:
         values = {m: {a: [x for x in v if x is not None] for a, v in g.items()} for m, g in values.items()}
         n = len(t["statistics"]["participants"])
         paths[name] = plot_study_boxplots(
-            values, out / figure_name(name), title=f"Test {name}: simulation, {n} participants"
+            values,
+            out / figure_name(name),
+            title=f"Test {name}: simulation, {n} participants (boxes); the paper's mean ± SD (black)",
+            paper=paper_values(t),
         )
     return paths
+
+
+def paper_values(t: dict) -> dict[str, dict[int, tuple[float, float]]]:
+    """metric -> approach -> (mean, SD) of the paper's Table V/VI cells compared in ``t["comparison"]``."""
+    out: dict[str, dict[int, tuple[float, float]]] = {}
+    for m in PAPER_METRICS:
+        cells = t.get("comparison", {}).get(m, {}).get("approaches", {})
+        out[m] = {int(a): (float(c["paper_mean"]), float(c["paper_std"])) for a, c in cells.items()}
+    return out
 
 
 def means_table(name: str, t: dict) -> list[str]:
@@ -150,11 +163,12 @@ def safety_table(t: dict) -> list[str]:
             f"({s['runs_with_surface_contacts']}) | {c.get('zone', 0)} / {c.get('fault_strategy_fallback', 0)} / "
             f"{c.get('fault_other', 0)} | {s['late_stops']} | {s['watchdog_stops']} |"
         )
-    faults = [(a, s["fault_cycles_by_reason"]) for a, s in t["safety"].items() if s["fault_cycles_by_reason"]]
+    faults = [(a, s["fault_cycles_by_code"]) for a, s in t["safety"].items() if s.get("fault_cycles_by_code")]
     if faults:
         lines.append("")
         lines.append(
-            "Supervisor cycles that faulted, by reason (a fault while the robot is cleared stops it):"
+            "Supervisor cycles that faulted, by the code of their first fault (`ssm_supervisor.faults`; a fault"
+            " while the robot is cleared stops it):"
         )
         lines.append("")
         for a, f in faults:

@@ -225,7 +225,7 @@ def safety_summary(runs: Sequence[RunResult], test: str, approaches: Sequence[in
         for r in rs:
             for k, v in r.stops.items():
                 causes[k] = causes.get(k, 0) + int(v)
-            for k, v in r.fault_reasons.items():
+            for k, v in r.fault_codes.items():
                 faults[k] = faults.get(k, 0) + int(v)
         out[str(a)] = {
             "runs": len(rs),
@@ -238,7 +238,7 @@ def safety_summary(runs: Sequence[RunResult], test: str, approaches: Sequence[in
             "surface_contacts": sum(int(r.safety["surface_contacts"]) for r in rs),
             "runs_with_surface_contacts": sum(int(r.safety["surface_contacts"]) > 0 for r in rs),
             "stops_by_cause": causes,
-            "fault_cycles_by_reason": faults,
+            "fault_cycles_by_code": faults,
             "late_stops": sum(int(r.counts["late_stops"]) for r in rs),
             "watchdog_stops": sum(int(r.counts["watchdog_stops"]) for r in rs),
             "adjusted_stops": sum(int(r.counts["adjusted_stops"]) for r in rs),
@@ -315,7 +315,10 @@ def _exactly(d: Mapping, value: float) -> bool:
 def run_results_from_json(runs: Sequence[Mapping]) -> list[RunResult]:
     """RunResult objects from the ``runs`` list of a results.json (to aggregate or report again)."""
     fields = {f.name for f in dataclasses.fields(RunResult)}
-    return [RunResult(**{k: v for k, v in r.items() if k in fields}) for r in runs]
+    renamed = {"fault_reasons": "fault_codes"}  # results of older versions (their keys: the reason's text)
+    return [
+        RunResult(**{renamed.get(k, k): v for k, v in r.items() if renamed.get(k, k) in fields}) for r in runs
+    ]
 
 
 def aggregate(

@@ -27,7 +27,7 @@ from ssm_bringup.batch_runner import (
 )
 from ssm_bringup.study import main
 
-RUNS = 6  # 2 participants x Test A's three approaches
+RUNS = 6  # 2 participants x the paper's three approaches of Test A
 RAY_SHUTDOWN_WAIT_S = 20.0  # Ray's processes exit asynchronously after ray.shutdown()
 
 
@@ -48,6 +48,10 @@ def study_args(task: str, out: Path) -> list[str]:
         "12",
         "--task-file",
         f"A={task}",
+        "--approaches",
+        "1",
+        "2",
+        "3",
     ]
 
 

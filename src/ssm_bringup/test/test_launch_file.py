@@ -64,7 +64,7 @@ def test_launch_file_matches_the_launcher(launch_module, approach, test) -> None
     ]
     for node, spec in zip(nodes, expected, strict=True):
         files = [Path(p).name for p in node.kwargs["parameters"][:-1]]
-        assert files == list(spec.params_files)
+        assert files == [Path(f).name for f in spec.params_files]
         assert node.kwargs["parameters"][-1] == spec.parameters
     supervisor = next(s for s in expected if s.name == "supervisor")
     assert supervisor.params_files == (f"{approach}.yaml",)

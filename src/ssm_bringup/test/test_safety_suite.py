@@ -182,3 +182,20 @@ def test_cli_resumes_from_its_runs_file(tmp_path) -> None:
     again = json.loads(out.read_text())
     assert again["results"] == first["results"]
     assert (tmp_path / "safety.runs.jsonl").read_text().splitlines() == lines
+
+
+def test_camera_family_sees_the_people_through_the_camera_pipeline() -> None:
+    from ssm_bringup.safety_scenarios import in_camera_view
+    from ssm_bringup.safety_suite import ScriptedSource
+
+    cfg = load_safety_config()
+    sc = scenario("camera", 2, cfg)
+    assert sc.camera and in_camera_view(sc.people[0], (0.0, sc.duration_s), cfg)
+    source = ScriptedSource(sc, cfg)
+    frames = [source.frame(k) for k in range(0, 90, 3)]
+    truth, _ = sc.people[0].keypoints(np.array([f.t_s for f in frames]), cfg)
+    seen = np.stack([f.people[0].keypoints_m for f in frames if f.people])
+    conf = np.stack([f.people[0].confidence for f in frames if f.people])
+    err = np.linalg.norm(seen - truth[: len(seen)], axis=-1)[conf > 0.5]
+    assert 0.0 < np.median(err) < 0.2  # the camera's noise, not the true keypoints
+    assert (conf < 1.0).all()  # the detector's scores, not the true keypoints' confidence 1

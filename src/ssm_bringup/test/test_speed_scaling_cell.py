@@ -10,6 +10,7 @@ from panda_sim_bridge.scaled import DEFAULT_LIMITS
 from ssm_bringup.batch_run import APPROACH_NAMES, RunSpec, mean_speed_override, run_one
 from ssm_bringup.cell import CellOptions, cell_nodes
 from ssm_bringup.config import config_path
+from ssm_bringup.study_plan import PlanOptions, load_design, plan_runs
 from ssm_bringup.study_results import pairs_of
 from ssm_supervisor.params import load_params
 
@@ -32,15 +33,12 @@ def test_pairs_with_approach_4():
     assert pairs_of((1, 2, 4)) == ((1, 2), (1, 4), (2, 4))
 
 
-def test_the_four_approach_design_is_the_study_plus_approach_4():
-    base = (DATA / "study.yaml").read_text().splitlines()
-    four = [line for line in (DATA / "study_speed_scaling.yaml").read_text().splitlines()[2:]]
-    differ = [(a, b) for a, b in zip(base, four, strict=True) if a != b]
-    assert differ == [
-        ("    approaches: [1, 2, 3]", "    approaches: [1, 2, 3, 4]"),
-        ("    approaches: [1, 2]", "    approaches: [1, 2, 4]"),
-    ]
+def test_the_study_design_runs_approach_4_in_both_tests():
+    design = load_design()
+    assert design.tests["A"].approaches == (1, 2, 3, 4) and design.tests["B"].approaches == (1, 2, 4)
     assert APPROACH_NAMES[4] == "speed_scaling"
+    paper = plan_runs(design, PlanOptions(participants=1, tests=("A", "B"), approaches=(1, 2, 3)))
+    assert sorted((s.test, s.approach) for s in paper) == [("A", 1), ("A", 2), ("A", 3), ("B", 1), ("B", 2)]
 
 
 def test_mean_override_metric():

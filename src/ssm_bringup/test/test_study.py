@@ -18,13 +18,13 @@ from ssm_bringup.study_plan import PlanOptions, StudyPlanError, load_design, pla
 def test_design_is_the_papers():
     d = load_design()
     assert d.participants == 27
-    assert d.tests["A"].approaches == (1, 2, 3) and d.tests["B"].approaches == (1, 2)
+    assert d.tests["A"].approaches == (1, 2, 3, 4) and d.tests["B"].approaches == (1, 2, 4)  # 4: issue 14
     assert (d.tests["A"].task, d.tests["B"].path) == ("test_A", "test_B")
 
 
 def test_plan_orders_each_participants_five_runs():
     d = load_design()
-    specs = plan_runs(d, PlanOptions(participants=3, tests=("A", "B")))
+    specs = plan_runs(d, PlanOptions(participants=3, tests=("A", "B"), approaches=(1, 2, 3)))  # the paper's
     assert len(specs) == 15
     for p in range(3):
         mine = [s for s in specs if s.participant == p]
@@ -37,7 +37,9 @@ def test_plan_orders_each_participants_five_runs():
             ("B", 2),
         ]
         assert all(0.0 <= s.start_fraction < 1.0 for s in mine)
-    assert plan_runs(d, PlanOptions(participants=3, tests=("A", "B"))) == specs  # seeded
+    assert (
+        plan_runs(d, PlanOptions(participants=3, tests=("A", "B"), approaches=(1, 2, 3))) == specs
+    )  # seeded
     runs = [("A", 1), ("A", 2), ("A", 3), ("B", 1), ("B", 2)]
     orders = {tuple(session_order(p, runs, d.order_seed)) for p in range(10)}
     assert len(orders) > 1  # not the same order for everyone
@@ -78,6 +80,10 @@ def test_cli_writes_results_and_report(tmp_path):
         "--check",
         "paper",
         "--no-camera",
+        "--approaches",  # the paper's three (Approach 4 has its own tests)
+        "1",
+        "2",
+        "3",
     ]
     assert main(args) == 0
     results = json.loads((out / "results.json").read_text())  # strict JSON (no NaN)

@@ -17,8 +17,8 @@
 5. size the zones (Table I over the lead time L = t_r, or T + t_r; Approach 1 per pair with the pair's
    direction) and the human allowances (arm speed, the age of each capsule);
 6. decide: ``fault`` when an input is unsafe or the strategy failed or fell back (stop with the strategy's
-   feasible stop, else t_s,wc, and the reason), else ``stop`` when a pair violates its zone
-   (distance < r_sz + r_h + allowance), else ``clear``.
+   feasible stop, else t_s,wc, and the reason with its stable code, ``faults.FaultCode``), else ``stop`` when
+   a pair violates its zone (distance < r_sz + r_h + allowance), else ``clear``.
 
 Nothing raises out of ``supervise``: any exception becomes a fault result. ``Supervisor`` (mutable holder)
 and ``advance`` (pure) add what persists between cycles: the previous t_s, the resume hysteresis
@@ -42,6 +42,7 @@ from ssm_supervisor.capsules import (
     valid_capsules,
 )
 from ssm_supervisor.distances import closest_points
+from ssm_supervisor.faults import Fault, FaultCode, fault_code, fault_text
 from ssm_supervisor.keypoints import NUM_KEYPOINTS
 from ssm_supervisor.params import SupervisorParams
 from ssm_supervisor.person_tracking import PeopleTracks, update_tracks
@@ -74,7 +75,7 @@ class CycleInputs:
     """What the supervisor knows at cycle time ``t0_s`` (seconds on the node clock; sim time works).
 
     - ``q_rad`` (7,), ``dq_rad_s`` (7,): the latest joint state, stamped ``joint_state_stamp_s``
-      (None: never received);
+      (None: never received); ``joint_state_error`` non-empty when the node could not convert it;
     - ``keypoints_m`` (n, 18, 3) in the robot base frame, ``confidence`` (n, 18), ``person_ids`` (n,):
       the latest Skeletons message (n may be 0: nobody in view), stamped ``skeleton_stamp_s`` (None: never
       received); ``skeleton_error`` non-empty when the node could not convert it (malformed message);
@@ -91,6 +92,7 @@ class CycleInputs:
     skeleton_stamp_s: float | None
     reference: ReferenceWindow | None = None
     skeleton_error: str = ""
+    joint_state_error: str = ""
     path_preview: object | None = None  # Approach 4: the executor's planned rate and path (speed_scaling.py)
 
 
@@ -156,6 +158,12 @@ class CycleResult:
     tracks: PeopleTracks = PeopleTracks()  # the person tracker's state after this cycle
     zone_stop_time_s: float = float("nan")  # t_s' the zones were sized with (the next cycle's stop)
     speed_override: float = 1.0  # alpha commanded from t0 + t_r (Approach 4, speed_scaling.py; else 1)
+    fault_codes: tuple[FaultCode, ...] = ()  # one per fault, in the order of the faults in ``reasons``
+
+    @property
+    def fault_code(self) -> FaultCode | None:
+        """The code of the first fault (None: no fault), what the study counts (``faults`` docstring)."""
+        return self.fault_codes[0] if self.fault_codes else None
 
     @property
     def reason(self) -> str:
@@ -207,8 +215,11 @@ class _Cycle:
     clock: Callable[[], float]
     start: float
     tracks: PeopleTracks
-    faults: list[str] = field(default_factory=list)
+    faults: list[Fault] = field(default_factory=list)  # (code, text), ``faults`` module
     notes: list[str] = field(default_factory=list)
+
+    def _fault(self, code: FaultCode, text: str) -> None:
+        self.faults.append(Fault(code, text))
 
     def run(self) -> CycleResult:
         p = self.params
@@ -224,8 +235,7 @@ class _Cycle:
         sizing, lead_motion, sizing_solve = self._sizing_stop(t0, lead, trajectory, q_meas, dq_meas)
         robot_q = q_meas if q_meas is not None else (predicted[0] if predicted is not None else None)
         r_v = np.asarray(p.capsules.robot_radius_m, dtype=float)
-        segments = self.model.capsule_points(robot_q) if robot_q is not None else np.full((4, 2, 3), np.nan)
-        pairs = closest_points(segments, humans.segments_m) if robot_q is not None else None
+        segments, pairs = self._robot_pairs(robot_q, humans)
         zones = self._zones(sizing, pairs, r_v, lead, lead_motion)
         ages = t0 - humans.seen_s if humans.seen_s is not None else sk_age
         allowance = human_allowance_m(p.zones, humans.names, lead, zones.stop_time_s, ages)
@@ -233,8 +243,9 @@ class _Cycle:
         decision = self._decide(check, humans)
         elapsed = self.clock() - self.start
         if elapsed > p.timing.cycle_budget_s:
-            self.faults.append(
-                f"cycle overran its budget: {elapsed * 1e3:.1f} ms > {p.timing.cycle_budget_s * 1e3:.1f} ms"
+            self._fault(
+                FaultCode.CYCLE_OVERRUN,
+                f"cycle overran its budget: {elapsed * 1e3:.1f} ms > {p.timing.cycle_budget_s * 1e3:.1f} ms",
             )
             decision = DECISION_FAULT
         if decision == DECISION_FAULT and predicted is not None and not self._fault_stop_ok(stop_result):
@@ -244,7 +255,10 @@ class _Cycle:
         zone_k, sep_k = _per_capsule(zones, check)
         return CycleResult(
             decision=decision,
-            reasons=tuple(self.faults + check.violation_reasons(names, humans) + self.notes),
+            reasons=tuple(
+                [fault_text(f) for f in self.faults] + check.violation_reasons(names, humans) + self.notes
+            ),
+            fault_codes=tuple(fault_code(f) for f in self.faults),
             t0_s=t0,
             stop_start_s=t0 + t_r,
             stop_time_s=trajectory.stop_time_s if trajectory is not None else t_wc,
@@ -285,14 +299,17 @@ class _Cycle:
     def _joint_state(self, t0: float) -> tuple[np.ndarray | None, np.ndarray | None, float]:
         """Measured (q, dq) if usable (finite, shape (7,)), their age; faults for anything unsafe."""
         inp, lim = self.inputs, self.params.timing.joint_state_max_age_s
+        if inp.joint_state_error:
+            self._fault(FaultCode.JOINT_STATE_MALFORMED, f"malformed joint state: {inp.joint_state_error}")
+            return None, None, float("nan")
         if inp.joint_state_stamp_s is None:
-            self.faults.append("no joint state received")
+            self._fault(FaultCode.JOINT_STATE_MISSING, "no joint state received")
             return None, None, float("nan")
         age = t0 - float(inp.joint_state_stamp_s)
         try:
             q, dq, _ = validate_state(inp.q_rad, inp.dq_rad_s, np.zeros(7), self.model.limits)
         except InvalidStateError as exc:
-            self.faults.append(f"joint state invalid: {exc}")
+            self._fault(FaultCode.JOINT_STATE_INVALID, f"joint state invalid: {exc}")
             q = dq = None
             try:
                 q, dq = (np.asarray(x, dtype=float) for x in (inp.q_rad, inp.dq_rad_s))
@@ -301,27 +318,37 @@ class _Cycle:
             except (TypeError, ValueError):
                 q = dq = None
         if not np.isfinite(age) or age > lim:
-            self.faults.append(f"joint state stale: {age * 1e3:.1f} ms old (limit {lim * 1e3:.1f} ms)")
+            self._fault(
+                FaultCode.JOINT_STATE_STALE,
+                f"joint state stale: {age * 1e3:.1f} ms old (limit {lim * 1e3:.1f} ms)",
+            )
         elif age < -self.params.timing.period_s:  # newer than t0 is fine (sim time quantises the clock)
-            self.faults.append(f"joint state stamped {-age * 1e3:.1f} ms in the future (clock mismatch)")
+            self._fault(
+                FaultCode.JOINT_STATE_FUTURE,
+                f"joint state stamped {-age * 1e3:.1f} ms in the future (clock mismatch)",
+            )
         return q, dq, age
 
     def _humans(self, t0: float) -> tuple[HumanCapsules, float]:
         """Human capsules of the latest skeletons and their age; faults for anything unsafe."""
         inp, timing = self.inputs, self.params.timing
         if inp.skeleton_error:
-            self.faults.append(f"malformed skeleton: {inp.skeleton_error}")
+            self._fault(FaultCode.SKELETON_MALFORMED, f"malformed skeleton: {inp.skeleton_error}")
         if inp.skeleton_stamp_s is None:
-            self.faults.append("no skeleton received")
+            self._fault(FaultCode.SKELETON_MISSING, "no skeleton received")
             return empty_human_capsules(), float("nan")
         age = t0 - float(inp.skeleton_stamp_s)
         if not np.isfinite(age) or age > timing.skeleton_max_age_s:
-            self.faults.append(
+            self._fault(
+                FaultCode.SKELETON_STALE,
                 f"no skeleton for {timing.skeleton_timeout_cycles} cycles "
-                f"(latest {age * 1e3:.0f} ms old, limit {timing.skeleton_max_age_s * 1e3:.0f} ms)"
+                f"(latest {age * 1e3:.0f} ms old, limit {timing.skeleton_max_age_s * 1e3:.0f} ms)",
             )
         elif age < -timing.period_s:
-            self.faults.append(f"skeleton stamped {-age * 1e3:.1f} ms in the future (clock mismatch)")
+            self._fault(
+                FaultCode.SKELETON_FUTURE,
+                f"skeleton stamped {-age * 1e3:.1f} ms in the future (clock mismatch)",
+            )
         capsules = self.params.capsules
         try:
             if np.size(inp.keypoints_m) == 0 and np.size(inp.person_ids) == 0:
@@ -329,22 +356,31 @@ class _Cycle:
             else:
                 parts = body_parts(inp.keypoints_m, inp.confidence, capsules, inp.person_ids)
         except (TypeError, ValueError) as exc:
-            self.faults.append(f"malformed skeleton: {exc}")
+            self._fault(FaultCode.SKELETON_MALFORMED, f"malformed skeleton: {exc}")
             return empty_human_capsules(), age
         if parts.dropped:
             self.notes.append(f"{len(parts.dropped)} human capsule(s) dropped")
         if not self.params.tracking.enabled:
             humans = valid_capsules(parts, capsules)
-            self.faults.extend(f"unknown skeleton: {reason}" for _, reason in humans.unknown)
+            self.faults.extend(
+                Fault(FaultCode.SKELETON_UNKNOWN, f"unknown skeleton: {r}") for _, r in humans.unknown
+            )
             return humans, age
         speed = capsule_speed_m_s(self.params.zones, HUMAN_CAPSULE_NAMES[: capsules.count])
         tracked = update_tracks(
             self.tracks, parts, float(inp.skeleton_stamp_s), t0, capsules, self.params.tracking, speed
         )
         self.tracks = tracked.tracks
-        self.faults.extend(tracked.faults)
+        self.faults.extend(Fault(FaultCode.SKELETON_UNKNOWN, text) for text in tracked.faults)
         self.notes.extend(tracked.notes)
         return tracked.humans, age
+
+    def _robot_pairs(self, robot_q, humans: HumanCapsules):
+        """Robot capsules at ``robot_q`` (NaN when unknown) and their closest points to every human capsule."""
+        if robot_q is None:
+            return np.full((4, 2, 3), np.nan), None
+        segments = self.model.capsule_points(robot_q)
+        return segments, closest_points(segments, humans.segments_m)
 
     def _usable_reference(self, t0: float, t_end: float) -> tuple[ReferenceWindow | None, str]:
         """The reference window if it is fresh and covers [t0, t_end], else None and why not."""
@@ -368,7 +404,9 @@ class _Cycle:
                 return state, "reference"
             return None, "none"
         if q is None:
-            self.faults.append(f"no robot state to plan a stop from ({why}, no valid joint state)")
+            self._fault(
+                FaultCode.NO_ROBOT_STATE, f"no robot state to plan a stop from ({why}, no valid joint state)"
+            )
             return None, "none"
         dt = t_start - float(self.inputs.joint_state_stamp_s)
         state = (q + dq * dt, dq.copy(), np.zeros_like(q))
@@ -381,7 +419,7 @@ class _Cycle:
         try:
             validate_state(*state, self.model.limits)
         except InvalidStateError as exc:
-            self.faults.append(f"predicted state ({source}) invalid: {exc}")
+            self._fault(FaultCode.PREDICTION_INVALID, f"predicted state ({source}) invalid: {exc}")
             return False
         return True
 
@@ -395,10 +433,13 @@ class _Cycle:
         try:
             res = self.strategy.solve(*predicted, self.prev_stop_time_s)
         except Exception as exc:
-            self.faults.append(f"stop-time strategy failed ({type(exc).__name__}: {exc}): t_s,wc used")
+            self._fault(
+                FaultCode.STRATEGY_ERROR,
+                f"stop-time strategy failed ({type(exc).__name__}: {exc}): t_s,wc used",
+            )
             return StopTrajectory.plan(*predicted, t_wc), None, 0.0
         if res.fallback:
-            self.faults.append(f"stop-time strategy fell back to t_s,wc: {res.reason}")
+            self._fault(FaultCode.STRATEGY_FALLBACK, f"stop-time strategy fell back to t_s,wc: {res.reason}")
         elif not res.feasible:
             self.notes.append(f"stop trajectory not feasible ({res.binding}): {res.reason}")
         return res.trajectory, res, float(res.solve_time_s)
@@ -554,6 +595,7 @@ def _crash_result(inputs, params: SupervisorParams, model, exc: Exception, elaps
     return CycleResult(
         decision=DECISION_FAULT,
         reasons=(f"supervisor error ({type(exc).__name__}: {exc}): stop with t_s,wc",),
+        fault_codes=(FaultCode.SUPERVISOR_ERROR,),
         t0_s=t0,
         stop_start_s=t0 + t_r,
         stop_time_s=t_wc,

@@ -4,20 +4,26 @@ Subscribes to ``/joint_states``, ``/panda/reference`` and ``/human/skeletons``; 
 node clock, so sim time works) installs the newest sample of each stamped before the cycle's t0 (the
 1 kHz joint states are polled, not spun: see ``PolledCallbackGroup``), runs
 ``ssm_supervisor.cycle.Supervisor.step`` and publishes ``/ssm/status`` (SafetyStatus), the stop trajectory
-on ``/ssm/stop_trajectory`` when one is requested, and ``/ssm/markers``. Parameters are declared typed from
-``ssm_supervisor.params.parameter_specs()`` and must all be given by a parameter file of ssm_bringup:
+on ``/ssm/stop_trajectory`` when one is requested, and ``/ssm/markers``. What the cycle takes of the inputs
+(the newest usable sample of each, the sim-time skeleton wait) is ``input_buffer`` (pure); this module
+declares the parameters, converts messages, calls the core and publishes. Parameters are declared typed
+from ``ssm_supervisor.params.parameter_specs()``; without a parameter file the packaged ``optimal.yaml`` of
+ssm_bringup gives them (``params.packaged_params_file``), a parameter file given must hold them all:
 
-    ros2 run ssm_supervisor supervisor --ros-args --params-file .../ssm_bringup/config/optimal.yaml
+    ros2 run ssm_supervisor supervisor                      # Approach 1 with the packaged optimal.yaml
+    ros2 run ssm_supervisor supervisor --ros-args --params-file .../ssm_bringup/config/static.yaml
     supervisor --ros-args --params-file src/ssm_bringup/config/optimal.yaml        # the venv
 
-An invalid parameter set makes the node exit with status 2 and a message naming the parameter. No callback
-raises: a message that cannot be converted becomes an input fault (the robot stops, the reason is in
-SafetyStatus.reason).
+A missing or invalid parameter makes the node exit with status 2 and a one-line message naming the
+parameter. No callback raises: a message that cannot be converted becomes an input fault (the robot stops,
+the reason is in SafetyStatus.reason).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import os
 import sys
 import time
 
@@ -28,7 +34,6 @@ from geometry_msgs.msg import Point
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import CallbackGroup
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
@@ -43,7 +48,21 @@ from fluency_logger.ros_time import stamp_to_s
 from ssm_supervisor import topics
 from ssm_supervisor.capsule_markers import capsule_cylinder
 from ssm_supervisor.capsules import SkeletonError, reorder_keypoints
-from ssm_supervisor.cycle import CycleInputs, CycleResult, StepOutput, Supervisor, no_people
+from ssm_supervisor.cycle import CycleResult, StepOutput, Supervisor, no_people
+from ssm_supervisor.input_buffer import (
+    GIVE_UP,
+    JOINT_STATES,
+    REFERENCE,
+    SKELETONS,
+    TAKE,
+    InputBuffer,
+    JointStateSample,
+    LockstepParams,
+    ReferenceSample,
+    SkeletonLockstep,
+    SkeletonSample,
+    usable_sample,  # noqa: F401  (re-exported: tests/test_supervisor_node.py)
+)
 from ssm_supervisor.input_checks import (
     InputLimits,
     frame_error,
@@ -52,25 +71,25 @@ from ssm_supervisor.input_checks import (
     skeletons_error,
     undecodable_error,
 )
-from ssm_supervisor.params import NODE_NAME, ParameterError, from_ros_parameters, parameter_specs
+from ssm_supervisor.params import (
+    NODE_NAME,
+    ParameterError,
+    from_ros_parameters,
+    packaged_params_file,
+    parameter_notes,
+    parameter_specs,
+    params_file_given,
+    read_params_section,
+)
+from ssm_supervisor.params_node import declare_parameters
 from ssm_supervisor.reference import ReferenceWindow, ReferenceWindowError
 from ssm_supervisor.robot_model import JOINT_NAMES
 
 STOP_SAMPLE_PERIOD_S = 0.005  # stop trajectory points every 5 ms (exact reconstruction: quintic)
 WARN_THROTTLE_S = 2.0
-MAX_PENDING = 8  # converted samples kept per input between two cycles
 INPUT_QUEUE_DEPTH = 4  # keep-last depth of the inputs: the cycle uses the newest before t0
 MAX_TAKEN = 2 * INPUT_QUEUE_DEPTH  # taken per input and cycle: the queue and as many again (a flood waits)
-SAME_INSTANT_S = 1e-6  # stamps this close to t0 are of t0 (float seconds: 1200000000 ns * 1e-9 > 1.2)
 LOCKSTEP_POLL_S = 0.0002  # sim time: poll period of the wait for an awaited skeleton frame (wall)
-LOCKSTEP_PARAMETERS = (  # sim time only (use_sim_time); the cell passes the robot's (cell.yaml)
-    (
-        "lockstep_skeleton_lag_s",
-        0.0,
-        "sim time: wait for a skeleton stamped at or after t0 - this [s]; 0 = off",
-    ),
-    ("lockstep_timeout_s", 1.0, "sim time: longest wall-clock wait for that skeleton [s]"),
-)
 INPUT_LIMIT_PARAMETERS = (  # the largest input converted (input_checks.InputLimits); larger: an input fault
     # 16: the people bench/supervisor.py sizes the distance computation for (p99 <= 0.2 ms)
     ("max_skeleton_people", 16, "people per Skeletons message; more: malformed skeleton"),
@@ -81,15 +100,14 @@ INPUT_LIMIT_PARAMETERS = (  # the largest input converted (input_checks.InputLim
     # 256: the executor's 0.25 s window (51 points, panda_sim_bridge executor) even at 1 ms steps
     ("max_reference_points", 256, "points per /panda/reference window; more: the window is ignored"),
 )
-_ROS_TYPES = {
-    "double": Parameter.Type.DOUBLE,
-    "integer": Parameter.Type.INTEGER,
-    "bool": Parameter.Type.BOOL,
-    "string": Parameter.Type.STRING,
-    "double_array": Parameter.Type.DOUBLE_ARRAY,
-    "integer_array": Parameter.Type.INTEGER_ARRAY,
-    "string_array": Parameter.Type.STRING_ARRAY,
-}
+# Real time: SCHED_FIFO priority of the executor thread, which runs the cycle (issue 16, "stops on time
+# under load"): 19, one below the simulated robot's 1 kHz thread (cell.yaml sim realtime_priority 20) so the
+# robot's loop comes first; 0 = the normal scheduler. Not in sim time (the lockstep waits for every cycle).
+REALTIME_PRIORITY_PARAMETER = (
+    "realtime_priority",
+    19,
+    "real time: SCHED_FIFO priority of the cycle; 0 = none",
+)
 # Zone colours by supervisor state (clear, stop, hold, fault), RGBA.
 _STATE_COLOURS = ((0.1, 0.8, 0.2, 0.15), (0.9, 0.1, 0.1, 0.25), (0.95, 0.7, 0.1, 0.2), (0.6, 0.0, 0.6, 0.3))
 
@@ -200,42 +218,16 @@ def _take_raw(sub) -> list[bytes]:
     return out
 
 
-def usable_sample(samples: list, t0_s: float, period_s: float) -> tuple[object | None, object | None]:
-    """Of ``samples`` [(stamp_s, sample), ...]: (the sample to use, the sample to hold for the next cycle),
-    each a (stamp_s, sample) pair or None. Used: the newest stamped before t0; held: the newest stamped in
-    [t0, t0 + period]. With nothing before t0 the held one is used at once (a sim-time robot running ahead
-    of the supervisor without lockstep). Samples stamped more than a period after t0 are usable: the cycle
-    reports their clock mismatch."""
-    use = held = None
-    for pair in samples:
-        t = pair[0]
-        if t0_s - SAME_INSTANT_S <= t <= t0_s + period_s:
-            if held is None or t >= held[0]:
-                held = pair
-        elif use is None or t >= use[0]:
-            use = pair
-    if use is None:
-        return held, None
-    return use, held
-
-
-def lockstep_parameters(node: Node) -> tuple[float, float]:
-    """(lockstep_skeleton_lag_s, lockstep_timeout_s): the sim-time lockstep parameters, declared on the node
-    (the cell passes the simulated robot's values; ``_await_lockstep_skeleton``). Not supervisor parameters:
-    a real-time supervisor never waits for an input."""
-    values = []
-    for name, default, text in LOCKSTEP_PARAMETERS:
-        value = node.declare_parameter(
-            name, default, ParameterDescriptor(description=text, dynamic_typing=True)
-        ).value
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, (int, float))
-            or not (math.isfinite(value) and value >= 0)
-        ):
-            raise ParameterError(f"{name} must be a number >= 0 [s] (got {value!r})")
-        values.append(float(value))
-    return values[0], values[1]
+def lockstep_parameters(node: Node) -> LockstepParams:
+    """The sim-time lockstep parameters (``input_buffer.LockstepParams``), declared on the node with their
+    defaults (the cell passes the simulated robot's values). Not supervisor parameters: a real-time
+    supervisor never waits for an input. ``ParameterError`` (exit status 2) for a value that is not a
+    number >= 0."""
+    values = {}
+    for f in dataclasses.fields(LockstepParams):
+        descriptor = ParameterDescriptor(description=f.metadata["help"], dynamic_typing=True)
+        values[f.name] = node.declare_parameter(f.metadata["name"], f.default, descriptor).value
+    return LockstepParams(**values)
 
 
 def input_limits(node: Node) -> InputLimits:
@@ -272,28 +264,23 @@ class PolledCallbackGroup(CallbackGroup):
 class SupervisorNode(Node):
     """Thin ROS shell of ``ssm_supervisor.cycle.Supervisor`` (module docstring)."""
 
-    def __init__(self) -> None:
+    def __init__(self, file_given: bool = True) -> None:
         super().__init__(NODE_NAME)
-        self.params = self._declare_and_read_parameters()
+        self.params = self._declare_and_read_parameters(file_given)
         self.supervisor = Supervisor(self.params)
         t_r = self.params.timing.reaction_time_s
         self.get_logger().info(
             f"approach {self.params.approach} (strategy {self.params.strategy_name}), "
             f"t_r {t_r:.3f} s, rate {self.params.timing.rate_hz:.1f} Hz"
         )
-        # (q, dq, stamp, error) of the latest joint state, replaced as one tuple (one consistent sample)
-        self._js: tuple = (None, None, None, "")
-        self._skeletons = no_people()
-        self._sk_stamp: float | None = None
-        self._sk_error = ""
-        self._reference: ReferenceWindow | None = None
+        # the newest usable sample of each input and the samples waiting for a cycle (``input_buffer``)
+        self.inputs = InputBuffer(self.params.timing.period_s)
         self._last_warn = {}
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         # Inputs keep their latest few samples; the cycle uses the newest one stamped before its t0. The 1 kHz
         # joint states are polled (PolledCallbackGroup, taken serialized by the cycle); the reference and the
         # skeletons are converted in their callbacks, off the cycle's critical path.
         latest = QoSProfile(depth=INPUT_QUEUE_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
-        self._pending: dict[str, list] = {topics.JOINT_STATES: [], topics.REFERENCE: [], topics.SKELETONS: []}
         self._js_sub = self.create_subscription(
             JointState,
             topics.JOINT_STATES,
@@ -308,14 +295,13 @@ class SupervisorNode(Node):
         # leaves its error text behind for the next unrelated rclpy error: the old "sample of
         # /joint_states dropped: ... Skeletons_").
         self._limits = input_limits(self)
-        self._spun_subs = {  # topic (as named in ``topics``, whatever the remapping) -> (subscription, convert)
-            topic: (self.create_subscription(msg_type, topic,
-                                             lambda m, t=topic, f=convert: self._spun_sample(t, f, m), latest,
-                                             raw=True),
-                    convert)
-            for msg_type, topic, convert in (
-                (JointTrajectory, topics.REFERENCE, self._reference_sample),
-                (Skeletons, topics.SKELETONS, self._skeleton_sample),
+        self._spun_subs = {  # input name (``input_buffer``) -> (topic, subscription, convert)
+            name: (topic, self.create_subscription(msg_type, topic,
+                                                   lambda m, n=name: self._spun_sample(n, m), latest, raw=True),
+                   convert)
+            for name, msg_type, topic, convert in (
+                (REFERENCE, JointTrajectory, topics.REFERENCE, self._reference_sample),
+                (SKELETONS, Skeletons, topics.SKELETONS, self._skeleton_sample),
             )
         }  # fmt: skip
         self.status_pub = self.create_publisher(SafetyStatus, topics.SAFETY_STATUS, reliable)
@@ -333,188 +319,153 @@ class SupervisorNode(Node):
         self._budget_clock = (
             (lambda: self.get_clock().now().nanoseconds * 1e-9) if sim_time else time.perf_counter
         )
-        self._lockstep = lockstep_parameters(self) if sim_time else None
-        self._skeletons_silent = False  # lockstep: the awaited frame did not come within its timeout
+        self._lockstep = SkeletonLockstep(lockstep_parameters(self)) if sim_time else None
+        if not sim_time:
+            self._set_realtime_priority()
+
+    def _set_realtime_priority(self) -> None:
+        """SCHED_FIFO for this thread (the executor's, which runs the cycle) where the OS allows it; a log
+        line either way. The cycle sleeps between its 20 Hz timer calls, so it cannot starve the machine."""
+        name, default, text = REALTIME_PRIORITY_PARAMETER
+        priority = self.declare_parameter(name, default, ParameterDescriptor(description=text)).value
+        if not isinstance(priority, int) or not 0 <= priority <= 99:
+            raise ParameterError(f"{name}: expected an integer in [0, 99], got {priority!r}")
+        if priority == 0 or not hasattr(os, "sched_setscheduler"):
+            return
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+            self.get_logger().info(f"cycle thread: SCHED_FIFO priority {priority}")
+        except OSError as exc:
+            self.get_logger().warning(f"no realtime priority for the cycle ({exc}): the normal scheduler")
 
     # ----- parameters ---------------------------------------------------------------------------------
-    def _declare_and_read_parameters(self):
-        """Declare every supervisor parameter typed (no defaults: the params file is the one home)."""
-        values = {}
-        for spec in parameter_specs():
-            self.declare_parameter(spec.name, _ROS_TYPES[spec.kind])
-            param = self.get_parameter(spec.name)
-            if param.type_ != Parameter.Type.NOT_SET:
-                values[spec.name] = list(param.value) if spec.kind.endswith("_array") else param.value
-        return from_ros_parameters(values)
+    def _declare_and_read_parameters(self, file_given: bool):
+        """Declare every supervisor parameter typed (``params_node``): no defaults; without a parameter
+        file the packaged optimal.yaml (the one home of the numbers) gives the values not set by -p."""
+        packaged = None if file_given else (lambda: read_params_section(packaged_params_file(), NODE_NAME))
+        kinds = {spec.name: spec.kind for spec in parameter_specs()}
+        return from_ros_parameters(declare_parameters(self, kinds, packaged_notes(), packaged))
 
     # ----- inputs (never raise) -----------------------------------------------------------------------
-    # Each converter turns a message into an "apply" function that installs it as the cycle's input.
-    # Each takes the serialized message (``_checked_message``).
-    def _joint_state_sample(self, data: bytes):
+    # Each converter turns a serialized message (``_checked_message``) into an ``input_buffer`` sample.
+    def _joint_state_sample(self, data: bytes) -> JointStateSample:
         stamp = header_stamp_s(data)
         try:
             q, dq = joint_state_arrays(_checked_message(data, JointState, joint_state_error, self._limits))
-            value = (q, dq, stamp, "")
-        except Exception as exc:  # a bad message is an input fault, not a crash
-            value = (None, None, stamp, f"malformed joint state: {exc}")
-        return lambda: setattr(self, "_js", value)
+            return JointStateSample(stamp, q, dq)
+        except Exception as exc:  # a bad message is an input fault (the core's reason), not a crash
+            return JointStateSample(stamp, error=str(exc))
 
-    def _reference_sample(self, data: bytes):
+    def _reference_sample(self, data: bytes) -> ReferenceSample:
         try:
-            window = reference_window(_checked_message(data, JointTrajectory, reference_error, self._limits))
-            return lambda: setattr(self, "_reference", window)
+            return ReferenceSample(
+                reference_window(_checked_message(data, JointTrajectory, reference_error, self._limits))
+            )
         except Exception as exc:
-            text = f"reference window ignored: {exc}"
+            return ReferenceSample(None, f"reference window ignored: {exc}")
 
-            def ignore() -> None:
-                self._reference = None
-                self._warn("reference", text)
-
-            return ignore
-
-    def _skeleton_sample(self, data: bytes):
+    def _skeleton_sample(self, data: bytes) -> SkeletonSample:
         stamp = header_stamp_s(data)
         try:
             msg = _checked_message(data, Skeletons, skeletons_error, self._limits)
             wrong_frame = frame_error(msg.header.frame_id)
             if wrong_frame:  # keypoints in another frame: not compared with the robot (cycle: a fault)
                 raise ValueError(wrong_frame)
-            value = (skeleton_arrays(msg), "")
+            return SkeletonSample(stamp, *skeleton_arrays(msg))
         except (SkeletonError, ValueError, TypeError) as exc:
-            value = (no_people(), str(exc))
+            return SkeletonSample(stamp, error=str(exc))
 
-        def install() -> None:
-            self._sk_stamp = stamp
-            self._skeletons, self._sk_error = value
-
-        return install
-
-    def _spun_sample(self, topic: str, convert, data: bytes) -> None:
+    def _spun_sample(self, name: str, data: bytes) -> None:
         """Executor callback of the reference and the skeletons (serialized): convert now, keep for the
         cycle."""
         try:
-            if topic == topics.SKELETONS:
-                self._skeletons_silent = False
-            pending = self._pending[topic]
-            pending.append((header_stamp_s(data), convert(data)))
-            del pending[:-MAX_PENDING]  # a cycle that does not come (clock stopped) must not pile them up
+            if name == SKELETONS and self._lockstep is not None:
+                self._lockstep.on_frame()
+            self.inputs.add(name, header_stamp_s(data), self._spun_subs[name][2](data))
         except Exception as exc:  # never raise from a callback: the input ages into a fault
+            topic = self._spun_subs[name][0]
             self._warn(f"convert {topic}", f"sample of {topic} dropped: {exc}")
 
     # ----- the cycle ----------------------------------------------------------------------------------
-    def _inputs(self, t0_s: float) -> CycleInputs:
-        kp, conf, ids = self._skeletons
-        q, dq, js_stamp, js_error = self._js
-        nan7 = np.full(7, np.nan)
-        return CycleInputs(
-            t0_s=t0_s,
-            q_rad=q if q is not None else nan7,
-            dq_rad_s=dq if dq is not None else nan7,
-            joint_state_stamp_s=js_stamp if not js_error else None,
-            keypoints_m=kp,
-            confidence=conf,
-            person_ids=ids,
-            skeleton_stamp_s=self._sk_stamp,
-            reference=self._reference,
-            skeleton_error=self._sk_error,
-        )
-
     def _take_newest_inputs(self, t0_s: float) -> None:
-        """Install, for each input, the newest sample stamped before t0 (``usable_sample``); one stamped at
-        t0 or later waits for the next cycle. The joint states are taken here (serialized; only the one used
-        is converted); the others were converted by their callbacks, or are taken here if they arrived
-        after the executor's last pass (it runs a ready timer before ready subscriptions).
+        """Install, for each input, the newest sample stamped before t0 (``InputBuffer.select``); one
+        stamped at t0 or later waits for the next cycle. The joint states are taken here (serialized; only
+        the one used is converted); the others were converted by their callbacks, or are taken here if they
+        arrived after the executor's last pass (it runs a ready timer before ready subscriptions).
 
-        In sim time the tracker and the robot publish the samples of instant t0 together with the /clock
-        that starts the cycle, so whether they are in yet is a race; leaving them to the next cycle makes
-        the cycle's inputs, and so every decision of a sim-time cell, reproducible. In real time every
-        sample is stamped before t0 (it was captured before it was sent). A sample that cannot be taken or
-        converted is dropped with a warning: its input then ages into a fault."""
-        period_s = self.params.timing.period_s
-        js = self._pending[topics.JOINT_STATES]
+        In real time every sample is stamped before t0 (it was captured before it was sent). A sample that
+        cannot be taken or converted is dropped with a warning: its input then ages into a fault."""
         try:
-            js.extend((header_stamp_s(data), data) for data in _take_raw(self._js_sub))
+            self.inputs.extend(JOINT_STATES, ((header_stamp_s(d), d) for d in _take_raw(self._js_sub)))
             # what arrived for the spun inputs but the executor has not run yet (it runs a ready timer first)
-            for topic in self._spun_subs:
-                self._take_queued(topic)
+            for name in self._spun_subs:
+                self._take_queued(name)
             if self._lockstep is not None:
                 self._await_lockstep_skeleton(t0_s)
         except Exception as exc:
             if self.context.ok():
                 self._warn("take inputs", f"inputs not taken: {exc}")
-        for topic, samples in self._pending.items():
-            use, held = usable_sample(samples, t0_s, period_s)
-            self._pending[topic] = [held] if held is not None else []
-            if use is None:
-                continue
+        for name, sample in self.inputs.select(t0_s).items():
             try:
-                apply = use[1]
-                if topic == topics.JOINT_STATES:  # polled: only the sample used is checked and converted
-                    apply = self._joint_state_sample(apply)
-                apply()
+                if name == JOINT_STATES:  # polled: only the sample used is checked and converted
+                    sample = self._joint_state_sample(sample)
+                self.inputs.install(sample)
+                if name == REFERENCE and sample.error:
+                    self._warn("reference", sample.error)
             except Exception as exc:
                 if self.context.ok():
+                    topic = topics.JOINT_STATES if name == JOINT_STATES else self._spun_subs[name][0]
                     self._warn(f"use {topic}", f"sample of {topic} dropped: {exc}")
 
-    def _take_queued(self, topic: str) -> None:
+    def _take_queued(self, name: str) -> None:
         """Take and convert what the subscription of a spun input has queued (``_spun_sample``)."""
-        sub, convert = self._spun_subs[topic]
+        _, sub, _ = self._spun_subs[name]
         for data in _take_raw(sub):
-            self._spun_sample(topic, convert, data)
-
-    def _newest_skeleton_stamp_s(self) -> float:
-        stamps = [t for t, _ in self._pending[topics.SKELETONS]]
-        if self._sk_stamp is not None:
-            stamps.append(self._sk_stamp)
-        return max(stamps, default=-math.inf)
+            self._spun_sample(name, data)
 
     def _await_lockstep_skeleton(self, t0_s: float) -> None:
-        """Sim time, lockstep: wait (wall clock, at most lockstep_timeout_s) for a skeleton frame stamped at
-        or after t0 - lockstep_skeleton_lag_s. The simulated robot did not step to t0 before it had such a
-        frame (panda_sim_bridge ``lockstep_skeletons``, same lag), so the frame is on its way: the tracker
-        sent it to the robot and to this node at once, but over separate connections, and the robot's /clock
-        can overtake it. Without this wait a loaded machine decides some cycles on the frame before, and two
-        runs of a cell differ. Only once skeletons came; a frame that does not come marks the skeletons
-        silent (no more waits until the next frame: the skeleton then ages into a fault)."""
-        lag_s, timeout_s = self._lockstep
-        if (
-            lag_s <= 0.0
-            or self._skeletons_silent
-            or self._sk_stamp is None
-            and not self._pending[topics.SKELETONS]
-        ):
-            return
-        wanted_s = t0_s - lag_s - SAME_INSTANT_S
-        deadline = time.monotonic() + timeout_s
-        while self._newest_skeleton_stamp_s() < wanted_s:
-            if time.monotonic() > deadline:
-                self._skeletons_silent = True
+        """Sim time, lockstep: poll for the skeleton frame the simulated robot waited for, as
+        ``input_buffer.SkeletonLockstep`` decides (wall clock, at most lockstep_timeout_s)."""
+        lockstep, start = self._lockstep, time.monotonic()
+        while True:
+            decision = lockstep.decide(
+                t0_s,
+                self.inputs.newest_skeleton_stamp_s(),
+                self.inputs.has_skeletons(),
+                time.monotonic() - start,
+            )
+            if decision == TAKE:
+                return
+            if decision == GIVE_UP:
                 self._warn(
                     "lockstep",
-                    f"lockstep: no skeleton frame of t >= {wanted_s:.3f} s within {timeout_s:.1f} s",
+                    f"lockstep: no skeleton frame of t >= {lockstep.wanted_s(t0_s):.3f} s within"
+                    f" {lockstep.params.timeout_s:.1f} s",
                 )
                 return
             time.sleep(LOCKSTEP_POLL_S)
-            self._take_queued(topics.SKELETONS)
+            self._take_queued(SKELETONS)
 
     def _on_cycle(self) -> None:
         wall_start = time.perf_counter()
         try:
             t0 = self.get_clock().now().nanoseconds * 1e-9
             self._take_newest_inputs(t0)
-            out = self.supervisor.step(self._inputs(t0), clock=self._budget_clock)
+            out = self.supervisor.step(self.inputs.cycle_inputs(t0), clock=self._budget_clock)
             reaction_ms = float("nan")
             if out.stop_requested and out.result.stop_trajectory is not None:
                 self.stop_pub.publish(stop_trajectory_message(out.result, t0))
-                if self._sk_stamp is not None:
-                    reaction_ms = (self.get_clock().now().nanoseconds * 1e-9 - self._sk_stamp) * 1e3
+                if self.inputs.skeleton_stamp_s is not None:
+                    reaction_ms = (
+                        self.get_clock().now().nanoseconds * 1e-9 - self.inputs.skeleton_stamp_s
+                    ) * 1e3
             cycle_ms = (time.perf_counter() - wall_start) * 1e3
             self.status_pub.publish(self._status(out, t0, reaction_ms, cycle_ms))
             if self.params.approach == "speed_scaling":  # every cycle (20 Hz); Approaches 1-3 send none
                 self.override_pub.publish(Float64(data=float(out.speed_override)))
             self.marker_pub.publish(self._markers(out, t0))
-            if self._js[3]:
-                self._warn("joint_state", self._js[3])
+            if self.inputs.joint_state_error:
+                self._warn("joint_state", f"malformed joint state: {self.inputs.joint_state_error}")
             if out.state_name == "fault":
                 self._warn("fault", f"fault: {out.result.reason}")
         except Exception as exc:
@@ -532,8 +483,6 @@ class SupervisorNode(Node):
         reason = r.reason
         if out.hold_reason:
             reason = f"{out.hold_reason}; {reason}"
-        if self._js[3]:
-            reason = f"{self._js[3]}; {reason}"
         status = SafetyStatus(
             approach=p.approach,
             solver=r.solver,
@@ -634,10 +583,12 @@ def _capsule(stamp: Time, ns: str, index: int, a, b, radius_m: float, rgba) -> l
     return out
 
 
-HELP = """usage: supervisor [--help] --ros-args --params-file FILE [-p name:=value ...]
+HELP = """usage: supervisor [--help] [--ros-args [--params-file FILE] [-p name:=value ...]]
 
-The 20 Hz SSM supervisory controller (ssm_supervisor). Every parameter below is required and typed;
-the parameter files of ssm_bringup/config (optimal.yaml, linear_search.yaml, static.yaml) give them all.
+The 20 Hz SSM supervisory controller (ssm_supervisor). Every parameter below is typed; without a
+parameter file the packaged {packaged} gives them all (Approach 1), a parameter file given must hold every
+one (the files of ssm_bringup/config: optimal.yaml, linear_search.yaml, static.yaml, speed_scaling.yaml).
+Sim time only: lockstep_skeleton_lag_s (default 0.0 = off), lockstep_timeout_s (1.0 s).
 
 topics: subscribes {js}, {ref}, {sk}; publishes {st}, {stop}, {mk}
 
@@ -646,10 +597,27 @@ parameters:
 """
 
 
+def packaged_notes() -> dict[str, str]:
+    """{name: source and meaning} of every parameter: the comments of the packaged optimal.yaml (the help
+    text of the ROS parameters and of ``--help``); empty if the file is not found."""
+    try:
+        return parameter_notes(packaged_params_file())
+    except (ParameterError, OSError):
+        return {}
+
+
+def _packaged_name() -> str:
+    try:
+        return str(packaged_params_file())
+    except ParameterError as exc:
+        return f"optimal.yaml (not found: {exc})"
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv if argv is None else argv)
     user_args = argv[1 : argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
     if "-h" in user_args or "--help" in user_args:
+        notes = packaged_notes()
         print(
             HELP.format(
                 js=topics.JOINT_STATES,
@@ -658,14 +626,17 @@ def main(argv: list[str] | None = None) -> int:
                 st=topics.SAFETY_STATUS,
                 stop=topics.STOP_TRAJECTORY,
                 mk=topics.SSM_MARKERS,
-                params="\n".join(f"  {s.name:34s} {s.kind}" for s in parameter_specs()),
+                params="\n".join(
+                    f"  {s.name:34s} {s.kind:13s} {notes.get(s.name, '')}" for s in parameter_specs()
+                ),
+                packaged=_packaged_name(),
             )  # fmt: skip
         )
         return 0
     rclpy.init(args=argv)
     node = None
     try:
-        node = SupervisorNode()
+        node = SupervisorNode(file_given=params_file_given(argv))
         rclpy.spin(node)
     except ParameterError as exc:
         print(f"supervisor: invalid parameters: {exc}", file=sys.stderr)

@@ -6,10 +6,19 @@ The values live in one place only: the parameter files of ``ssm_bringup/config``
 comment. The dataclasses here carry no defaults, so nothing can silently differ from the files; the one
 exception, ``StopTimeParams`` (owned by ``stop_time.py``), is checked against the files by the tests.
 
-Flat (ROS) names are ``<group>.<field>`` ("zones.v_h_m_s", "stop_time.t_s_wc_s") plus the top-level
-"approach" and "solver". ``parameter_specs()`` lists them with their ROS types, so the node can declare
-typed parameters; ``from_ros_parameters`` builds and validates the dataclasses from such a flat mapping.
-Types are strict, as in ROS 2: a double must be written 0.0, not 0, and 1.0e+6, not 1e6 (YAML 1.1).
+The project's one parameter pattern (``fluency_logger.node_params``, whose ``ParameterError``, typing rules,
+``flatten`` and params-file reader this module uses and re-exports), for nested groups: flat (ROS) names are
+``<group>.<field>`` ("zones.v_h_m_s", "stop_time.t_s_wc_s") plus the top-level "approach" and "solver".
+``parameter_specs()`` lists them with their ROS types, so the node can declare typed parameters
+(``params_node``); ``from_ros_parameters`` builds and validates the dataclasses from such a flat mapping.
+Types are strict, as in ROS 2: a double must be written 0.0, not 0, and 1.0e+6, not 1e6 (YAML 1.1); an
+array must not be empty.
+
+Started without a parameter file (``ros2 run ssm_supervisor supervisor``), the node takes the packaged
+``optimal.yaml`` (``packaged_params_file``: ``share/ssm_bringup/config`` through the ament index, else the
+source tree), so the file stays the one home of every number; given parameter files must be complete.
+The simulated robot (``panda_sim_bridge.sim_params``) follows the same pattern with ``cell.yaml`` and
+derives its watchdog, t_s,wc and t_r from the supervisor's file.
 """
 
 from __future__ import annotations
@@ -21,8 +30,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from fluency_logger.node_params import ROS_STANDARD_PARAMETERS as ROS_STANDARD_PARAMETERS
+from fluency_logger.node_params import (
+    ParameterError,
+    ParameterSpec,
+    check_names,
+    file_values,
+    kind_of,
+    params_files_given,
+    typed_value,
+)
+from fluency_logger.node_params import flatten as flatten
 from ssm_supervisor.capsules import CapsuleParams
 from ssm_supervisor.feasibility import FEASIBILITY_MODES
 from ssm_supervisor.person_tracking import TrackingParams
@@ -33,14 +51,10 @@ from ssm_supervisor.stop_time import StopTimeParams
 from ssm_supervisor.zones import APPROACH_NUMBERS, ZoneParams
 
 NODE_NAME = "supervisor"
+BRINGUP_PACKAGE = "ssm_bringup"  # owner of the packaged parameter files (config/)
+PACKAGED_FILE = "optimal.yaml"  # the supervisor's parameters when no parameter file is given
 APPROACHES: tuple[str, ...] = tuple(APPROACH_NUMBERS)  # "optimal", "linear_search", "static"
 SOLVERS: tuple[str, ...] = ("exact", "ipopt")
-# Parameters every ROS 2 node has; present in a params file, they are not the supervisor's.
-ROS_STANDARD_PARAMETERS = ("use_sim_time", "start_type_description_service")
-
-
-class ParameterError(ValueError):
-    """An invalid, missing, unknown or wrongly typed parameter; the message names it."""
 
 
 @dataclass(frozen=True)
@@ -116,62 +130,22 @@ GROUPS: tuple[tuple[str, type], ...] = (
     ("speed_scaling", SpeedScalingParams),
 )
 
-_KINDS = {float: "double", int: "integer", bool: "bool", str: "string"}
-
-
-@dataclass(frozen=True)
-class ParameterSpec:
-    """One flat parameter: dotted ``name`` and ROS type ``kind`` (double, integer, bool, string, double_array,
-    integer_array, string_array)."""
-
-    name: str
-    kind: str
-
-
-def _kind_of(hint) -> str:
-    if hint in _KINDS:
-        return _KINDS[hint]
-    if typing.get_origin(hint) in (tuple, list):
-        args = [a for a in typing.get_args(hint) if a is not Ellipsis]
-        if len(set(args)) == 1 and args[0] in _KINDS and args[0] is not bool:
-            return _KINDS[args[0]] + "_array"
-    raise TypeError(f"no ROS parameter type for {hint!r}")
-
 
 def parameter_specs() -> tuple[ParameterSpec, ...]:
     """Every flat parameter with its ROS type, in file order."""
     specs = [ParameterSpec("approach", "string"), ParameterSpec("solver", "string")]
     for group, cls in GROUPS:
         hints = typing.get_type_hints(cls)
-        specs += [
-            ParameterSpec(f"{group}.{f.name}", _kind_of(hints[f.name])) for f in dataclasses.fields(cls)
-        ]
+        specs += [ParameterSpec(f"{group}.{f.name}", kind_of(hints[f.name])) for f in dataclasses.fields(cls)]
     return tuple(specs)
 
 
-def _typed(name: str, kind: str, value: Any) -> Any:
-    """``value`` checked against the ROS type ``kind``; arrays become tuples."""
-    scalar = {"double": float, "integer": int, "bool": bool, "string": str}
-    if kind in scalar:
-        return _scalar(name, kind, scalar[kind], value)
-    if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__iter__"):
-        raise ParameterError(f"{name}: expected a list ({kind}), got {type(value).__name__} {value!r}")
-    base = kind.removesuffix("_array")
-    items = tuple(_scalar(f"{name}[{i}]", base, scalar[base], v) for i, v in enumerate(value))
-    if not items:
-        raise ParameterError(f"{name}: must not be empty")
-    return items
-
-
-def _scalar(name: str, kind: str, py: type, value: Any) -> Any:
-    if py is float and isinstance(value, float):
-        return float(value)
-    if py is int and isinstance(value, int) and not isinstance(value, bool):
-        return int(value)
-    if py in (bool, str) and isinstance(value, py):
-        return value
-    hint = " (write e.g. 0.0 or 1.0e+6: ROS 2 parameter files are typed)" if py is float else ""
-    raise ParameterError(f"{name}: expected {kind}{hint}, got {type(value).__name__} {value!r}")
+def _typed(spec: ParameterSpec, value: Any) -> Any:
+    """``value`` checked against the parameter's ROS type (``node_params.typed_value``); no empty arrays."""
+    typed = typed_value(spec, value)
+    if typed == ():
+        raise ParameterError(f"{spec.name}: must not be empty")
+    return typed
 
 
 def from_ros_parameters(values: Mapping[str, Any]) -> SupervisorParams:
@@ -181,14 +155,8 @@ def from_ros_parameters(values: Mapping[str, Any]) -> SupervisorParams:
     are ignored).
     """
     specs = parameter_specs()
-    known = {s.name for s in specs}
-    unknown = sorted(k for k in values if k not in known and k not in ROS_STANDARD_PARAMETERS)
-    if unknown:
-        raise ParameterError(f"unknown parameter(s): {', '.join(unknown)}")
-    missing = [s.name for s in specs if s.name not in values]
-    if missing:
-        raise ParameterError(f"missing parameter(s): {', '.join(missing)}")
-    typed = {s.name: _typed(s.name, s.kind, values[s.name]) for s in specs}
+    check_names(specs, values)
+    typed = {s.name: _typed(s, values[s.name]) for s in specs}
     groups = {}
     for group, cls in GROUPS:
         kwargs = {f.name: typed[f"{group}.{f.name}"] for f in dataclasses.fields(cls)}
@@ -220,43 +188,64 @@ def with_values(params: SupervisorParams, values: Mapping[str, Any]) -> Supervis
     return from_ros_parameters(flat)
 
 
-def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Nested {a: {b: v}} as {"a.b": v}, as ROS 2 reads nested parameter files."""
-    flat: dict[str, Any] = {}
-    for key, value in tree.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, Mapping):
-            flat.update(flatten(value, name + "."))
+def bringup_config_file(name: str) -> Path:
+    """Path of the packaged parameter file ``name`` of ssm_bringup (``share/ssm_bringup/config`` of an
+    install, found through the ament index, else the source tree; as ``ssm_bringup.config``, which this
+    package cannot import: ssm_bringup depends on it). ParameterError if it does not exist."""
+    candidates = []
+    try:
+        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+
+        try:
+            candidates.append(Path(get_package_share_directory(BRINGUP_PACKAGE)) / "config" / name)
+        except (PackageNotFoundError, OSError, ValueError):  # not indexed, or AMENT_PREFIX_PATH unset
+            pass
+    except ImportError:
+        pass
+    candidates.append(Path(__file__).resolve().parents[2] / BRINGUP_PACKAGE / "config" / name)
+    for path in candidates:
+        if path.is_file():
+            return path
+    raise ParameterError(f"packaged parameter file {name} of {BRINGUP_PACKAGE} not found (looked in "
+                         f"{', '.join(str(p.parent) for p in candidates)})")  # fmt: skip
+
+
+def packaged_params_file() -> Path:
+    """The supervisor's parameter file when none is given: ssm_bringup's ``optimal.yaml``."""
+    return bringup_config_file(PACKAGED_FILE)
+
+
+def parameter_notes(path: str | Path, node_name: str = NODE_NAME) -> dict[str, str]:
+    """{dotted name: the comment on its line} of the section ``node_name`` of a parameter file written one
+    key per line, as the packaged files are (each value's source: the help text of the ROS parameters)."""
+    notes: dict[str, str] = {}
+    stack: list[tuple[int, str]] = []  # (indent, key) of the enclosing mappings
+    for line in Path(path).read_text(encoding="utf-8").splitlines():
+        body, _, note = line.partition(" #")
+        key, colon, value = body.strip().partition(":")
+        if not colon or line.lstrip().startswith("#") or " " in key:
+            continue
+        indent = len(line) - len(line.lstrip())
+        while stack and stack[-1][0] >= indent:
+            stack.pop()
+        if value.strip() and stack and stack[0][1] in (node_name, f"/{node_name}"):
+            name = ".".join([k for _, k in stack[1:] if k != "ros__parameters"] + [key])
+            notes[name] = note.strip()
         else:
-            flat[name] = value
-    return flat
+            stack.append((indent, key))
+    return notes
+
+
+# The shared helpers under this module's older names (the node, the sim, the tests use them).
+params_file_given = params_files_given  # whether a command line passes --params-file among its ROS args
+read_params_section = file_values  # the flat {dotted name: value} of a node's section of a params file
 
 
 def load_params(path: str | Path, node_name: str = NODE_NAME) -> SupervisorParams:
-    """SupervisorParams from a ROS 2 parameter file (section ``<node_name>: ros__parameters:``).
-
-    A ``/**`` wildcard section is merged first, then the node's own section (``node_name`` or
-    ``/node_name``), as ROS 2 does. Raises ParameterError naming the file and the parameter.
+    """SupervisorParams from a ROS 2 parameter file (section ``<node_name>: ros__parameters:``, see
+    ``read_params_section``). Raises ParameterError naming the file and the parameter.
     """
-    path = Path(path)
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise ParameterError(f"{path}: cannot read parameter file: {exc}") from exc
-    if not isinstance(doc, Mapping):
-        raise ParameterError(f"{path}: not a ROS 2 parameter file (expected '{node_name}: ros__parameters:')")
-    flat: dict[str, Any] = {}
-    found = False
-    for section in ("/**", node_name, f"/{node_name}"):
-        node = doc.get(section)
-        if node is None:
-            continue
-        if not isinstance(node, Mapping) or not isinstance(node.get("ros__parameters"), Mapping):
-            raise ParameterError(f"{path}: section '{section}' has no 'ros__parameters' mapping")
-        flat.update(flatten(node["ros__parameters"]))
-        found = found or section != "/**"
-    if not found:
-        raise ParameterError(f"{path}: no section for node '{node_name}'")
+    flat = read_params_section(path, node_name)
     try:
         return from_ros_parameters(flat)
     except ParameterError as exc:

@@ -31,17 +31,32 @@ early after ``SEARCH_BUDGET_SHARE`` of the cycle budget on the wall clock (never
 
 When the task is not running (stopping, stopped, resuming: no preview), the cycle is Approach 1's on the
 executor's reference, and the override is alpha_max (the resume ramp ends at the nominal rate).
+
+Cost per cycle. A check is ``cycle.supervise`` on the candidate's reference, but most of a cycle does not
+depend on alpha: the input checks, the human capsules and their tracking, the prediction at t0 + t_r and this
+cycle's stop (one exact solve), the robot capsules at the measured configuration and the closest points of
+every pair. ``_SharedStepsCycle`` runs those steps (``SHARED_STEPS``) once per cycle, for the first
+candidate, and replays what they returned and added (faults, notes, the tracks) for the others; a candidate
+computes only what alpha changes: its rate (``retarget``, once per alpha, shared by (a) and (b)), its
+reference samples (``CandidateWindow``), the state at t0 + L (or L + D_b), the lead motion S_r, one exact
+solve of t_s' from that state, the stop kinematics of S_s, the zones, the human allowances and the pair
+check. Each candidate's result is bit for bit the one of a whole ``cycle.supervise`` (``reuse=False`` runs
+those, as before; ``test_speed_scaling`` compares both on an in-process run), so the decisions are the same.
 """
 
 from __future__ import annotations
 
 import time
+from bisect import bisect_right
 from collections.abc import Callable
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
+from ssm_supervisor.cycle import _crash_result, _Cycle, supervise
+from ssm_supervisor.faults import FaultCode
 from ssm_supervisor.params import SupervisorParams
+from ssm_supervisor.person_tracking import PeopleTracks
 from ssm_supervisor.reference import ReferenceWindow
 from ssm_supervisor.time_scaling import AlphaTransition, retarget
 
@@ -71,7 +86,69 @@ def candidate_reference(
     a, ad, _ = schedule.state(times)
     q, q1, q2 = preview.path(s)
     a, ad = np.asarray(a)[:, None], np.asarray(ad)[:, None]
-    return ReferenceWindow(times, q, q1 * a, q2 * a * a + q1 * ad)
+    return CandidateWindow(times, q, q1 * a, q2 * a * a + q1 * ad)
+
+
+_POWERS = np.arange(6)
+_K1 = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
+_K2 = np.array([2.0, 6.0, 12.0, 20.0])
+
+
+class CandidateWindow(ReferenceWindow):
+    """A candidate's reference window: ``state_at`` gives exactly (bit for bit) ``ReferenceWindow.state_at``,
+    cheaper: the quintic Hermite coefficients of all segments in one vectorised pass (the same floating-point
+    operations as ``quintic.quintic_coefficients``, segment by segment), the segment found by bisection on a
+    list. A candidate evaluates its window at 9 times (the state at t0 + L and 8 lead-motion nodes)."""
+
+    def __post_init__(self):
+        super().__post_init__()
+        times = self.times_s.tolist()
+        T = [t1 - t0 for t0, t1 in zip(times[:-1], times[1:], strict=True)]  # float(times[i+1] - times[i])
+        c = _hermite_coefficients(
+            T, self.q[:-1], self.dq[:-1], self.ddq[:-1], self.q[1:], self.dq[1:], self.ddq[1:]
+        )
+        object.__setattr__(self, "_times", times)
+        object.__setattr__(self, "_coeffs", c)
+
+    def state_at(self, t_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t = float(t_s)
+        if not (np.isfinite(t) and self.covers(t)):
+            return super().state_at(t_s)  # raises ReferenceWindowError
+        t, i = _segment(self._times, t)
+        return _hermite_state(self._coeffs[i], t - self._times[i])
+
+
+def _segment(times: list[float], t: float) -> tuple[float, int]:
+    """t clamped to the window and the segment i it falls in, as ``ReferenceWindow.state_at`` finds them."""
+    t = min(max(t, times[0]), times[-1])
+    return t, min(max(bisect_right(times, t) - 1, 0), len(times) - 2)
+
+
+def _hermite_coefficients(T, q0, dq0, ddq0, q1, dq1, ddq1) -> np.ndarray:
+    """``quintic.quintic_coefficients`` of segments of durations ``T`` (list) at once, (len(T), 6, n): the same
+    floating-point operations, segment by segment (the powers of T as Python floats, as there)."""
+    T1, T2 = np.array(T)[:, None], np.array([t**2 for t in T])[:, None]
+    D3, D4, D5 = (np.array([2.0 * t**k for t in T])[:, None] for k in (3, 4, 5))
+    h = q1 - q0
+    c = np.empty((len(T), 6) + h.shape[1:])
+    c[:, 0] = q0
+    c[:, 1] = dq0
+    c[:, 2] = 0.5 * ddq0
+    c[:, 3] = (20.0 * h - (8.0 * dq1 + 12.0 * dq0) * T1 - (3.0 * ddq0 - ddq1) * T2) / D3
+    c[:, 4] = (-30.0 * h + (14.0 * dq1 + 16.0 * dq0) * T1 + (3.0 * ddq0 - 2.0 * ddq1) * T2) / D4
+    c[:, 5] = (12.0 * h - 6.0 * (dq1 + dq0) * T1 + (ddq1 - ddq0) * T2) / D5
+    return c
+
+
+def _hermite_state(c: np.ndarray, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(q, dq, ddq) of the segment polynomial ``c`` (6, n) at ``tau``, as ``ReferenceWindow.state_at``."""
+    p = tau**_POWERS  # 1, tau, ..., tau^5
+    basis = np.zeros((3, 6))
+    basis[0] = p
+    basis[1, 1:] = _K1 * p[:5]
+    basis[2, 2:] = _K2 * p[:4]
+    q, dq, ddq = basis @ c
+    return q, dq, ddq
 
 
 @dataclass(frozen=True)
@@ -108,6 +185,117 @@ class _CachedStrategy:
         return self._cache[key]
 
 
+# The steps of cycle._Cycle that no candidate changes (module docstring, "Cost per cycle"): they depend on the
+# inputs and on the parameters other than the lead time (the same for all candidates), and the prediction on
+# the two reference samples around t0 + t_r (the same for all candidates when t0 + t_r is a sample time, as
+# with the defaults: alpha acts from t0 + t_r on). Each is remembered under what it depends on besides those
+# (``_memo_key``), so that a candidate whose samples differ there gets its own (the result stays exact).
+SHARED_STEPS = ("_joint_state", "_humans", "_predict", "_plan", "_robot_pairs")
+
+
+def _arrays_key(value) -> tuple:
+    """A hashable image of None, an array or a tuple of arrays (bytes: equal means bit for bit equal)."""
+    if value is None:
+        return (None,)
+    items = value if isinstance(value, tuple) else (value,)
+    return tuple(np.asarray(x, dtype=float).tobytes() for x in items)
+
+
+def _memo_key(cycle: _Cycle, name: str, args) -> tuple:
+    """What the step ``name`` reads that may differ between the candidates of one cycle."""
+    if name == "_predict":  # the reference window: its start (age), cover, and the samples around t0 + t_r
+        ref, t = cycle.inputs.reference, float(args[0])
+        if ref is None:
+            return (None,)
+        times = np.asarray(ref.times_s)
+        if not ref.covers(t):
+            return (ref.start_s, ref.end_s)
+        i = int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, times.shape[0] - 2))
+        return (
+            ref.start_s,
+            *_arrays_key((times[i : i + 2], ref.q[i : i + 2], ref.dq[i : i + 2], ref.ddq[i : i + 2])),
+        )
+    if name in ("_plan", "_robot_pairs"):  # the predicted state, the configuration of the robot capsules
+        return _arrays_key(args[0])
+    return ()
+
+
+@dataclass
+class _SharedStepsCycle(_Cycle):
+    """``cycle._Cycle`` whose ``SHARED_STEPS`` run once per supervisor cycle: the first candidate runs them
+    and records in ``memo`` what each returned and added (faults, notes, the person tracks); the others replay
+    that. What is left per candidate is its own: the sizing stop (state at t0 + L, lead motion, solve), the
+    zones, the allowances and the pair check, so a candidate's result is the one ``cycle.supervise`` gives."""
+
+    memo: dict = field(default_factory=dict)
+
+
+def _shared_step(name: str):
+    step = getattr(_Cycle, name)
+
+    def method(self, *args):
+        key = (name, *_memo_key(self, name, args))
+        entry = self.memo.get(key)
+        if entry is None:
+            n_faults, n_notes = len(self.faults), len(self.notes)
+            value = step(self, *args)
+            entry = self.memo[key] = (value, self.faults[n_faults:], self.notes[n_notes:], self.tracks)
+            return value
+        value, faults, notes, tracks = entry
+        self.faults.extend(faults)
+        self.notes.extend(notes)
+        self.tracks = tracks
+        return value
+
+    method.__name__ = method.__qualname__ = name
+    method.__doc__ = f"``_Cycle.{name}``, once per supervisor cycle (``_SharedStepsCycle``)."
+    return method
+
+
+for _name in SHARED_STEPS:
+    setattr(_SharedStepsCycle, _name, _shared_step(_name))
+
+
+class _CycleRunner:
+    """run(reference, params): the CycleResult of ``cycle.supervise`` on ``inputs`` with ``reference`` (None:
+    the inputs' own) and ``params`` (the base parameters, or them with a longer lead time), on the clock of
+    the search (never an overrun: the scaler checks the whole cycle's time). ``reuse``: the shared steps once
+    per cycle (``_SharedStepsCycle``); False: every call runs the whole cycle (the reference implementation)."""
+
+    def __init__(self, inputs, model, strategy, prev_stop_time_s, tracks, reuse: bool = True):
+        self.inputs, self.model, self.strategy = inputs, model, strategy
+        self.prev_stop_time_s = float(prev_stop_time_s)
+        self.tracks = tracks if tracks is not None else PeopleTracks()
+        self.reuse = reuse
+        self.memo: dict = {}
+
+    def __call__(self, reference, params):
+        inp = self.inputs if reference is None else replace(self.inputs, reference=reference)
+        if not self.reuse:
+            return supervise(
+                inp, params, self.model, self.strategy, self.prev_stop_time_s, _no_time, self.tracks
+            )
+        cycle = _SharedStepsCycle(
+            inp,
+            params,
+            self.model,
+            self.strategy,
+            self.prev_stop_time_s,
+            _no_time,
+            0.0,
+            self.tracks,
+            memo=self.memo,
+        )
+        try:
+            return cycle.run()
+        except Exception as exc:  # as cycle.supervise: never raises
+            return replace(_crash_result(inp, params, self.model, exc, 0.0), tracks=self.tracks)
+
+
+def _no_time() -> float:
+    return 0.0
+
+
 @dataclass
 class SpeedScaler:
     """The override between cycles (last alpha, since when a higher one passes) and the search."""
@@ -116,12 +304,13 @@ class SpeedScaler:
     alpha: float = 1.0
     passing_since_s: float | None = None
     checks: int = 0  # cycle checks run in the last cycle (benchmark)
+    reuse: bool = True  # the steps no candidate changes once per cycle (False: a whole cycle per check)
     _clock: Callable[[], float] = time.perf_counter  # the cycle's clock and its start (search budget)
     _start: float = 0.0
 
     def supervise(self, inputs, model, strategy, prev_stop_time_s, clock=time.perf_counter, tracks=None):
         """One cycle (module docstring): the CycleResult of the chosen alpha, with ``speed_override`` set."""
-        from ssm_supervisor.cycle import DECISION_CLEAR, DECISION_FAULT, DECISION_STOP, supervise
+        from ssm_supervisor.cycle import DECISION_CLEAR, DECISION_FAULT, DECISION_STOP
 
         p, sp = self.params, self.params.speed_scaling
         start = clock()
@@ -130,10 +319,11 @@ class SpeedScaler:
         cached = _CachedStrategy(strategy)
         self.checks = 0
 
+        runner = _CycleRunner(inputs, model, cached, prev_stop_time_s, tracks, self.reuse)
+
         def run(reference, params):
             self.checks += 1
-            inp = inputs if reference is None else replace(inputs, reference=reference)
-            return supervise(inp, params, model, cached, prev_stop_time_s, lambda: 0.0, tracks)
+            return runner(reference, params)
 
         if getattr(inputs, "path_preview", None) is None:
             result = run(None, base)
@@ -148,7 +338,7 @@ class SpeedScaler:
                 note = f"speed scaling failed ({type(exc).__name__}: {exc}): override {sp.alpha_min:g}"
                 result = replace(result, reasons=(note,) + result.reasons)
                 alpha, self.passing_since_s = sp.alpha_min, None
-        reasons, decision = result.reasons, result.decision
+        reasons, decision, codes = result.reasons, result.decision, result.fault_codes
         if decision == DECISION_STOP and self._held_at_rest(inputs):
             decision = DECISION_CLEAR
             reasons = (f"held at rest by speed override {sp.alpha_min:g} (no stop needed)",) + reasons
@@ -156,6 +346,7 @@ class SpeedScaler:
         if elapsed > p.timing.cycle_budget_s:
             budget = p.timing.cycle_budget_s
             reasons = (f"cycle overran its budget: {elapsed * 1e3:.1f} ms > {budget * 1e3:.1f} ms",) + reasons
+            codes = (FaultCode.CYCLE_OVERRUN,) + codes
             decision = DECISION_FAULT
         if decision != DECISION_CLEAR:
             alpha = sp.alpha_min
@@ -164,6 +355,7 @@ class SpeedScaler:
             result,
             decision=decision,
             reasons=reasons + (f"speed override {alpha:.3f} ({self.checks} check(s))",),
+            fault_codes=codes,
             approach=p.approach,
             cycle_time_s=elapsed,
             speed_override=float(alpha),
@@ -249,17 +441,23 @@ class _CandidateCheck:
         self.t0 = float(inputs.t0_s)
         self.t_apply = self.t0 + base.timing.reaction_time_s
         self.t_next = self.t_apply + base.timing.period_s  # the next cycle's command takes effect
+        self._schedules: dict[float, AlphaTransition] = {}
 
     def _schedule(self, alpha: float):
-        return retarget(self.inputs.path_preview.schedule, self.t_apply, alpha, self.sp.limits)
+        """The executor's rate after alpha is commanded at t0 + t_r (once per alpha: (a) and (b) share it)."""
+        if alpha not in self._schedules:
+            schedule = self.inputs.path_preview.schedule
+            self._schedules[alpha] = retarget(schedule, self.t_apply, alpha, self.sp.limits)
+        return self._schedules[alpha]
+
+    def _window(self, schedule: AlphaTransition, lead_s: float) -> ReferenceWindow:
+        """The candidate's reference over [t0, t0 + lead + 2 samples] (the cycle reads it at t0 + t_r, at
+        t0 + lead and at the lead-motion nodes)."""
+        return candidate_reference(self.inputs.path_preview, schedule, self.t0, lead_s + 2 * REFERENCE_STEP_S)
 
     def safety_only(self, alpha: float):
         """(a) alone."""
-        lead = self.base.lead_time_s
-        ref = candidate_reference(
-            self.inputs.path_preview, self._schedule(alpha), self.t0, lead + 2 * REFERENCE_STEP_S
-        )
-        return self.run(ref, self.base)
+        return self.run(self._window(self._schedule(alpha), self.base.lead_time_s), self.base)
 
     def __call__(self, alpha: float):
         """(b), then (a) where (b) passed and people are in view."""
@@ -273,8 +471,5 @@ class _CandidateCheck:
         slow = retarget(self._schedule(alpha), self.t_next, self.sp.alpha_min, self.sp.limits)
         reached = max(slow.t_end_s, self.t_next)  # alpha_min reached (the next cycle's slow-down is over)
         extra = max(reached - self.t0 - self.base.lead_time_s, 0.0)
-        horizon = self.base.lead_time_s + extra + 2 * REFERENCE_STEP_S
-        return self.run(
-            candidate_reference(self.inputs.path_preview, slow, self.t0, horizon),
-            with_extra_lead(self.base, extra),
-        )
+        params = with_extra_lead(self.base, extra)
+        return self.run(self._window(slow, params.lead_time_s), params)

@@ -24,6 +24,7 @@ while the transition runs, then s(t_c + D) + alpha_1 (t - t_c - D).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 
@@ -35,6 +36,10 @@ MIN_DURATION_S = 0.01  # shortest transition: 10 executor periods of 1 ms (numer
 MAX_DURATION_S = 10.0  # longest transition tried before the current one is kept (as retiming.plan_resume)
 GROWTH = 1.25  # duration sequence D_0 1.25^k (as retiming.plan_resume)
 TOLERANCE = 1e-9  # on the bounds (floating point)
+# The quick rejection of ``within_limits``: samples (ends included), and how far beyond a bound (relative) a
+# sample must be to reject (far above rounding).
+SCREEN_POINTS = 17
+SCREEN_MARGIN = 1e-6
 
 
 @dataclass(frozen=True)
@@ -76,14 +81,23 @@ class AlphaTransition:
     def t_end_s(self) -> float:
         return self.t_start_s + self.duration_s
 
+    @functools.cached_property
+    def _horner(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Descending coefficients of alpha, alpha_dot, alpha_ddot and of the integral (s - s_start) / tau."""
+        c = np.asarray(self.coeffs, dtype=float)
+        return (
+            c[::-1],
+            (c[1:] * np.arange(1, 6))[::-1],
+            (c[2:] * np.array([2.0, 6.0, 12.0, 20.0]))[::-1],
+            (self.coeffs / np.arange(1, 7))[::-1],
+        )
+
     def state(self, t_s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(alpha, d alpha/dt, d2 alpha/dt2) at times ``t_s`` (array or scalar; before the start: the start)."""
         tau = np.clip(np.asarray(t_s, dtype=float) - self.t_start_s, 0.0, self.duration_s)
         after = np.asarray(t_s, dtype=float) >= self.t_end_s
-        c = self.coeffs
-        a = np.polyval(c[::-1], tau)
-        ad = np.polyval((c[1:] * np.arange(1, 6))[::-1], tau)
-        add = np.polyval((c[2:] * np.array([2.0, 6.0, 12.0, 20.0]))[::-1], tau)
+        p0, p1, p2, _ = self._horner
+        a, ad, add = _polyval(p0, tau), _polyval(p1, tau), _polyval(p2, tau)
         a, ad, add = np.where(after, self.target, a), np.where(after, 0.0, ad), np.where(after, 0.0, add)
         if self.previous is not None:
             before = np.asarray(t_s, dtype=float) < self.t_start_s
@@ -96,8 +110,7 @@ class AlphaTransition:
         """s(t): the exact integral of alpha from ``t_start_s`` (module docstring)."""
         t = np.asarray(t_s, dtype=float)
         tau = np.clip(t - self.t_start_s, 0.0, self.duration_s)
-        integral = self.coeffs / np.arange(1, 7)  # coefficients of tau^1 .. tau^6
-        s = self.s_start_s + tau * np.polyval(integral[::-1], tau)
+        s = self.s_start_s + tau * _polyval(self._horner[3], tau)  # coefficients of tau^1 .. tau^6
         s = s + self.target * np.maximum(t - self.t_end_s, 0.0)
         if np.any(t < self.t_start_s):  # before the start: the previous schedule, else the start rate
             early = self.s_start_s + self.coeffs[0] * (t - self.t_start_s)
@@ -121,35 +134,116 @@ class AlphaTransition:
         return hi
 
 
+def _polyval(p: np.ndarray, x) -> np.ndarray:
+    """``np.polyval(p, x)`` for a float array ``p`` and float ``x`` (array or 0-d): the same Horner steps from
+    zeros, without its argument handling (identical values)."""
+    y = np.zeros_like(x)
+    for pv in p:
+        y = y * x + pv
+    return y
+
+
+def _roots(p: np.ndarray) -> np.ndarray:
+    """``np.roots(p)`` (descending coefficients), the same companion matrix and LAPACK call without its
+    generic overhead (identical values, in the same order)."""
+    nz = np.flatnonzero(p)
+    if nz.size == 0:
+        return np.zeros(0)
+    trailing = p.size - int(nz[-1]) - 1
+    p = p[int(nz[0]) : int(nz[-1]) + 1]
+    if p.size > 1:
+        A = np.diag(np.ones(p.size - 2), -1)
+        A[0, :] = -p[1:] / p[0]
+        roots = np.linalg.eigvals(A)
+    else:
+        roots = np.zeros(0)
+    return np.concatenate((roots, np.zeros(trailing, roots.dtype))) if trailing else roots
+
+
+def _extreme_points(c: np.ndarray, duration_s: float) -> np.ndarray:
+    """[0, D] and the real roots of p' inside (0, D) (imaginary part below 1e-9), in ``np.roots`` order."""
+    roots = _roots((c[1:] * np.arange(1, c.size))[::-1])
+    real, imag = roots.real, np.abs(roots.imag)
+    inside = real[(imag < 1e-9) & (real > 0.0) & (real < duration_s)]
+    return np.concatenate(((0.0, duration_s), inside))
+
+
 def _extreme_abs(coeffs: np.ndarray, duration_s: float) -> float:
     """max |p(tau)| over [0, D] of the polynomial ``coeffs`` (ascending), at the ends or a root of p'."""
-    c = np.trim_zeros(np.asarray(coeffs, dtype=float), "b")
-    if c.size == 0:
+    c = np.asarray(coeffs, dtype=float)
+    nz = np.flatnonzero(c)
+    if nz.size == 0:
         return 0.0
-    points = [0.0, duration_s]
-    if c.size > 2:
-        roots = np.roots((c[1:] * np.arange(1, c.size))[::-1])
-        points += [r.real for r in roots if abs(r.imag) < 1e-9 and 0.0 < r.real < duration_s]
-    return float(np.max(np.abs(np.polyval(c[::-1], np.array(points)))))
+    c = c[: int(nz[-1]) + 1]  # np.trim_zeros(c, "b")
+    points = _extreme_points(c, duration_s) if c.size > 2 else np.array([0.0, duration_s])
+    return float(np.max(np.abs(np.polyval(c[::-1], points))))
 
 
 def _range(coeffs: np.ndarray, duration_s: float) -> tuple[float, float]:
     """(min, max) of alpha over [0, D]."""
     c = np.asarray(coeffs, dtype=float)
-    points = [0.0, duration_s]
-    roots = np.roots((c[1:] * np.arange(1, 6))[::-1]) if np.any(c[1:]) else []
-    points += [r.real for r in roots if abs(r.imag) < 1e-9 and 0.0 < r.real < duration_s]
-    values = np.polyval(c[::-1], np.array(points))
+    points = _extreme_points(c, duration_s) if np.any(c[1:]) else np.array([0.0, duration_s])
+    values = np.polyval(c[::-1], points)
     return float(values.min()), float(values.max())
 
 
+def _clearly_outside(c: np.ndarray, duration_s: float, limits: ScalingLimits) -> bool:
+    """Whether a sample of alpha, alpha_dot or alpha_ddot at ``SCREEN_POINTS`` times in [0, D] is beyond its
+    bound by more than ``SCREEN_MARGIN`` (relative; absolute for alpha): then so is the exact extremum, which
+    ``within_limits`` evaluates to within rounding (ends, or a simple root of the derivative: the value's error
+    is second order in the root's), and ``within_limits`` is False either way. Cheap (no roots): most
+    durations the growth loop of ``retarget`` tries fail by far."""
+    d = float(duration_s)
+    scaled = np.asarray(c, dtype=float) * d ** np.arange(6)  # p(u D) = sum_k (c_k D^k) u^k
+    values = _SCREEN_BASIS @ scaled  # (3, n): alpha, D alpha_dot, D^2 alpha_ddot at u = k / (n - 1)
+    m = SCREEN_MARGIN
+    return bool(
+        values[0].min() < -TOLERANCE - m
+        or values[0].max() > 1.0 + TOLERANCE + m
+        or np.abs(values[1]).max() > limits.rate_max_1_s * d * (1.0 + TOLERANCE + m)
+        or np.abs(values[2]).max() > limits.accel_max_1_s2 * d * d * (1.0 + TOLERANCE + m)
+    )
+
+
+def _screen_basis(n: int) -> np.ndarray:
+    """(3, n, 6): u^k, k u^(k-1), k (k-1) u^(k-2) at n equally spaced u in [0, 1]."""
+    u = np.linspace(0.0, 1.0, n)[:, None]
+    k = np.arange(6)[None, :]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        p0 = u**k
+        p1 = np.where(k >= 1, k * u ** np.maximum(k - 1, 0), 0.0)
+        p2 = np.where(k >= 2, k * (k - 1) * u ** np.maximum(k - 2, 0), 0.0)
+    return np.stack((p0, p1, p2))
+
+
+_SCREEN_BASIS = _screen_basis(SCREEN_POINTS)
+
+
 def within_limits(coeffs: np.ndarray, duration_s: float, limits: ScalingLimits) -> bool:
-    """The transition keeps 0 <= alpha <= 1, |alpha_dot| <= rate_max, |alpha_ddot| <= accel_max (exact)."""
-    c = np.asarray(coeffs, dtype=float)
+    """The transition keeps 0 <= alpha <= 1, |alpha_dot| <= rate_max, |alpha_ddot| <= accel_max (exact).
+
+    A transition clearly beyond a bound at a sample is rejected first (``_clearly_outside``, same answer), and
+    the answers of the last ``WITHIN_LIMITS_CACHE`` transitions are remembered (a pure function of the
+    coefficients' bits, D and the bounds: at a steady override the same transitions are tried every cycle)."""
+    c = np.ascontiguousarray(coeffs, dtype=float)
+    return _within_limits_cached(c.tobytes(), float(duration_s), limits.rate_max_1_s, limits.accel_max_1_s2)
+
+
+WITHIN_LIMITS_CACHE = 256
+
+
+@functools.lru_cache(maxsize=WITHIN_LIMITS_CACHE)
+def _within_limits_cached(c_bytes: bytes, duration_s: float, rate_max: float, accel_max: float) -> bool:
+    return _within_limits(np.frombuffer(c_bytes), duration_s, ScalingLimits(rate_max, accel_max))
+
+
+def _within_limits(c: np.ndarray, duration_s: float, limits: ScalingLimits) -> bool:
+    if _clearly_outside(c, duration_s, limits):
+        return False
     lo, hi = _range(c, duration_s)
     rate = _extreme_abs(c[1:] * np.arange(1, 6), duration_s)
     accel = _extreme_abs(c[2:] * np.array([2.0, 6.0, 12.0, 20.0]), duration_s)
-    return (
+    return bool(
         lo >= -TOLERANCE
         and hi <= 1.0 + TOLERANCE
         and rate <= limits.rate_max_1_s * (1.0 + TOLERANCE)

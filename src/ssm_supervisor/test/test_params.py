@@ -189,3 +189,40 @@ def test_rclpy_reads_the_files_with_the_declared_types(approach):
         assert msgs[spec.name].value.type == kinds[spec.kind], spec.name
     values = {name: rclpy_parameter.parameter_value_to_python(m.value) for name, m in msgs.items()}
     assert from_ros_parameters(values) == load(approach)
+
+
+def test_the_packaged_parameter_file_is_found_and_complete() -> None:
+    """Without a parameter file the node takes ssm_bringup's optimal.yaml (one home for every number)."""
+    from ssm_supervisor.params import (
+        bringup_config_file,
+        packaged_params_file,
+        parameter_specs,
+        read_params_section,
+    )
+
+    path = packaged_params_file()
+    assert path.name == "optimal.yaml" and path.parent.name == "config"
+    flat = read_params_section(path, "supervisor")
+    assert set(flat) == {s.name for s in parameter_specs()}
+    assert load_params(path).approach == "optimal"
+    with pytest.raises(ParameterError, match="no_such.yaml"):
+        bringup_config_file("no_such.yaml")
+
+
+def test_params_file_given_reads_the_ros_arguments() -> None:
+    from ssm_supervisor.params import params_file_given
+
+    assert not params_file_given(["supervisor"])
+    assert not params_file_given(["supervisor", "--ros-args", "-p", "solver:=ipopt"])
+    assert params_file_given(["supervisor", "--ros-args", "--params-file", "x.yaml"])
+    assert not params_file_given(["supervisor", "--params-file", "x.yaml"])  # not a ROS argument
+    assert not params_file_given(["supervisor", "--ros-args", "-p", "a:=1", "--", "--params-file", "x"])
+
+
+def test_every_packaged_parameter_has_its_source_as_help_text() -> None:
+    from ssm_supervisor.params import packaged_params_file, parameter_notes, parameter_specs
+
+    notes = parameter_notes(packaged_params_file())
+    assert set(notes) == {s.name for s in parameter_specs()}
+    assert all(notes.values()), [name for name, note in notes.items() if not note]
+    assert notes["stop_time.t_s_wc_s"].startswith("worst-case stop time: paper Table V")

@@ -16,7 +16,7 @@ from ssm_supervisor.quintic import Quintic
 from ssm_supervisor.reference import ReferenceWindow
 from ssm_supervisor.robot_model import PandaModel
 from ssm_supervisor.speed_scaling import PathPreview, _CandidateCheck, candidate_reference
-from ssm_supervisor.time_scaling import AlphaTransition, retarget
+from ssm_supervisor.time_scaling import AlphaTransition, ScalingLimits, retarget
 
 W = PAPER_TEST_A_WAYPOINTS
 
@@ -214,3 +214,136 @@ def test_a_broken_preview_never_raises_and_sends_the_slowest_override(params, mo
     broken = replace(inputs, path_preview=PathPreview(inputs.path_preview.schedule, lambda s: 1 / 0))
     _, out = scaler_step(params, model, broken)
     assert out.speed_override == 0.0 and "speed scaling failed" in out.result.reason
+
+
+def _run_inputs(schedule: AlphaTransition, t0: float, person, stale_skeleton: bool = False) -> CycleInputs:
+    """The cycle inputs at t0 of a robot that follows the Test A path at the rate ``schedule``."""
+    preview = PathPreview(schedule, path)
+    ref = candidate_reference(preview, schedule, t0 - 0.004, 0.25)
+    s, (a, _, _) = schedule.path_time(t0 - 0.001), schedule.state(t0 - 0.001)
+    q, q1, _ = path(np.array([float(s)]))
+    kp, conf = standing_person(*person)
+    return CycleInputs(
+        t0_s=t0,
+        q_rad=q[0],
+        dq_rad_s=q1[0] * float(a),
+        joint_state_stamp_s=t0 - 0.001,
+        keypoints_m=kp[None],
+        confidence=conf[None],
+        person_ids=np.array([0]),
+        skeleton_stamp_s=t0 - (1.0 if stale_skeleton else 0.02),
+        reference=ReferenceWindow(ref.times_s, ref.q, ref.dq, ref.ddq),
+        path_preview=preview,
+    )
+
+
+@pytest.mark.parametrize("reaction_time_s", [None, 0.033])  # 0.033: t0 + t_r between reference samples
+def test_shared_steps_decide_as_a_whole_cycle_per_candidate(params, model, reaction_time_s):
+    """The candidates reuse the steps no alpha changes (``_SharedStepsCycle``: input checks, human capsules
+    and tracking, this cycle's stop, robot capsules and distances) and size only what alpha changes: on a
+    short in-process run (a person walks toward the robot on Test A and away again, the executor follows the
+    commanded override with its own law, two cycles with a stale skeleton) every cycle gives the result of a
+    whole ``cycle.supervise`` per candidate (``reuse=False``), bit for bit: the same override, decision,
+    reasons, stop, zones and margins, and the same checks. With t0 + t_r off the 5 ms grid of the candidates'
+    references the prediction is remembered per candidate samples (``speed_scaling._memo_key``)."""
+    if reaction_time_s is not None:
+        params = with_values(params, {"timing.reaction_time_s": reaction_time_s})
+    fast, full = Supervisor(params, model=model), Supervisor(params, model=model)
+    full.scaler.reuse = False
+    limits, t_r = params.speed_scaling.limits, params.timing.reaction_time_s
+    schedule, t0 = AlphaTransition.constant(10.0, 1.0, 1.0), 10.0
+    ys = np.concatenate((np.linspace(-4.0, -1.6, 15), np.full(5, -0.8), np.linspace(-1.6, -4.0, 40)))
+    overrides, decisions, checks = [], [], []
+    for k, y in enumerate(ys):
+        inputs = _run_inputs(schedule, t0, (0.1, float(y)), stale_skeleton=k in (40, 41))
+        a, b = fast.step(inputs, clock=no_time), full.step(inputs, clock=no_time)
+        ra, rb = a.result, b.result
+        assert (ra.decision, ra.reasons, ra.fault_codes) == (rb.decision, rb.reasons, rb.fault_codes), k
+        assert a.speed_override == b.speed_override and fast.scaler.checks == full.scaler.checks
+        assert (a.state_name, a.stop_requested, a.stops_requested) == (
+            b.state_name,
+            b.stop_requested,
+            b.stops_requested,
+        )
+        assert ra.stop_time_s == rb.stop_time_s and ra.zone_stop_time_s == rb.zone_stop_time_s
+        for name in ("pair_zone_margin_m", "pair_zone_radius_m", "zone_radius_m", "separation_m"):
+            assert np.array_equal(getattr(ra, name), getattr(rb, name)), (k, name)
+        assert all(np.array_equal(x, y) for x, y in zip(ra.predicted_state, rb.predicted_state, strict=True))
+        assert np.array_equal(ra.stop_trajectory.q_i, rb.stop_trajectory.q_i)
+        assert fast.scaler.passing_since_s == full.scaler.passing_since_s
+        overrides.append(a.speed_override)
+        decisions.append(ra.decision)
+        checks.append(fast.scaler.checks)
+        schedule = retarget(schedule, t0 + t_r, a.speed_override, limits)  # the executor's law
+        t0 += params.timing.period_s
+    # the run exercised the whole search: full speed, slowing down (bisection), the stop, faults, raising again
+    assert 1.0 in overrides and 0.0 in overrides and any(0.0 < x < 1.0 for x in overrides)
+    assert {"clear", "stop", "fault"} <= set(decisions) and max(checks) >= 6
+
+
+def test_candidate_window_interpolates_bit_for_bit_as_the_reference_window():
+    from ssm_supervisor.speed_scaling import CandidateWindow
+
+    rng = np.random.default_rng(0)
+    for _ in range(40):
+        m = int(rng.integers(2, 60))
+        times = rng.uniform(0.0, 500.0) + 0.005 * np.arange(m)
+        q, dq, ddq = (rng.normal(size=(m, 7)) * scale for scale in (1.0, 2.0, 50.0))
+        a, b = ReferenceWindow(times, q, dq, ddq), CandidateWindow(times, q, dq, ddq)
+        for t in [*rng.uniform(times[0], times[-1], 10), *times]:
+            assert all(np.array_equal(x, y) for x, y in zip(a.state_at(t), b.state_at(t), strict=True))
+    with pytest.raises(ValueError, match="outside the reference window"):
+        b.state_at(times[-1] + 1.0)
+
+
+def test_the_quick_rejection_of_within_limits_changes_no_answer():
+    """``time_scaling.within_limits`` rejects transitions clearly beyond a bound at samples before the exact
+    extrema (roots): the same answer as the exact test alone, on transitions as ``retarget`` tries them."""
+    from ssm_supervisor import time_scaling as ts
+    from ssm_supervisor.quintic import quintic_coefficients
+
+    limits, tol = ScalingLimits(6.0, 100.0), ts.TOLERANCE
+
+    def exact(c, d):
+        lo, hi = ts._range(c, d)
+        rate = ts._extreme_abs(c[1:] * np.arange(1, 6), d)
+        accel = ts._extreme_abs(c[2:] * np.array([2.0, 6.0, 12.0, 20.0]), d)
+        return lo >= -tol and hi <= 1 + tol and rate <= 6.0 * (1 + tol) and accel <= 100.0 * (1 + tol)
+
+    rng, answers = np.random.default_rng(1), []
+    for _ in range(3000):
+        a, ad, add = rng.uniform(0, 1), rng.uniform(-6, 6), rng.uniform(-100, 100)
+        target = float(rng.choice([0.0, rng.uniform(0, 1)]))
+        d = ts.first_duration_s(target - a, limits) * 1.25 ** int(rng.integers(0, 20))
+        c = quintic_coefficients(a, ad, add, target, 0.0, 0.0, d)
+        answers.append(exact(c, d))
+        assert ts.within_limits(c, d, limits) == answers[-1]
+    assert 0.1 < np.mean(answers) < 0.9  # both answers tested
+
+
+def test_the_lean_numpy_steps_of_time_scaling_give_numpys_values():
+    """``_roots``, ``_extreme_abs``/``_range`` and ``_polyval`` (``AlphaTransition.state``, ``path_time``)
+    skip numpy's argument handling: bit for bit np.roots, the original extrema and np.polyval."""
+    from ssm_supervisor import time_scaling as ts
+
+    def extreme_abs(c, d):  # the original: np.trim_zeros, np.roots, a list of points
+        c = np.trim_zeros(np.asarray(c, dtype=float), "b")
+        if c.size == 0:
+            return 0.0
+        points = [0.0, d]
+        if c.size > 2:
+            roots = np.roots((c[1:] * np.arange(1, c.size))[::-1])
+            points += [r.real for r in roots if abs(r.imag) < 1e-9 and 0.0 < r.real < d]
+        return float(np.max(np.abs(np.polyval(c[::-1], np.array(points)))))
+
+    rng = np.random.default_rng(2)
+    for i in range(400):
+        c = rng.normal(size=6) * 10.0 ** rng.integers(-2, 3, 6)
+        c[rng.integers(0, 6, i % 4)] = 0.0
+        d = float(rng.uniform(0.01, 3.0))
+        assert np.array_equal(ts._roots(c[::-1]), np.roots(c[::-1]))
+        for poly in (c, c[1:] * np.arange(1, 6), c[2:] * np.array([2.0, 6.0, 12.0, 20.0])):
+            assert ts._extreme_abs(poly, d) == extreme_abs(poly, d)
+        x = rng.uniform(-1.0, 4.0, 7)
+        assert np.array_equal(ts._polyval(c[::-1], x), np.polyval(c[::-1], x))
+        assert ts._polyval(c[::-1], np.float64(x[0])) == np.polyval(c[::-1], x[0])

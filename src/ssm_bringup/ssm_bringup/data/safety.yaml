@@ -42,6 +42,15 @@ check:
   contact_speed_rad_s: 1.0e-3  # contact = overlap while any joint moves faster (issue 13, fluency_logger)
   governor_step_s: 0.002       # speed limits of the scripted motions are verified on this grid
 
+camera:                        # the scripted bodies as the depth camera sees them (family "camera")
+  # surface radii of the eight true capsules: head = half a head breadth (body.head_breadth x H), trunk =
+  # half the mean adult chest depth 0.250 m (human_tracker data/participants.yaml), limbs and hands as
+  # human_tracker data/body.yaml "surface"
+  trunk_surface_radius_m: 0.125
+  # the seed of the camera's noise is the episode's seed; the camera pose the tracker uses: "truth", as the
+  # study's camera runs (human_tracker SyntheticSource's default; the ArUco calibration is studied apart)
+  calibration: truth
+
 cell:
   tasks: [test_A, test_B]      # panda_sim_bridge tasks (paper Tables III and IV)
   cycle_s: 10.0                # one task cycle (4 segments of 2.5 s): phases repeat every 10 s
@@ -98,7 +107,7 @@ families:                      # each episode: a few seconds of cell time from a
     bursts: [1, 4]             # bursts per episode
     burst_s: [0.05, 0.30]      # brief: a part hidden for 50-300 ms
     # what a burst hides (COCO-18 keypoint names, or "person": the whole skeleton is not detected)
-    parts:
+    parts: &burst_parts
       trunk: [neck, right_hip, left_hip]
       hips: [right_hip, left_hip]
       right_arm: [right_shoulder, right_elbow, right_wrist]
@@ -106,6 +115,14 @@ families:                      # each episode: a few seconds of cell time from a
       right_forearm: [right_elbow, right_wrist]
       head: [nose, right_eye, left_eye, right_ear, left_ear]
       person: [person]
+  camera:                      # issue 13: occlusion bursts through the camera pipeline (human_tracker's camera
+    duration_s: 3.6            # model: detector noise and misses, depth noise and holes, the table and the
+    standing_probability: 0.5  # body's own occlusions, the ArUco-calibrated pose); the supervisor adds the
+    reach_after_s: [0.2, 2.5]  # camera's position uncertainty Z_d to xi, as the study's camera runs do
+    bursts: [0, 3]             # drop-out bursts on top of the camera's own occlusions
+    burst_s: [0.05, 0.30]
+    parts: *burst_parts        # as occlusion
+    view_tries: 50             # people are drawn until the camera sees them (safety_scenarios._camera)
   two_people:
     duration_s: 3.6
     standing_probability: 0.5  # the first person, as reach_over_table

@@ -14,11 +14,11 @@ tests:
   A:
     task: test_A      # Table III, 3 cycles of 10 s
     path: test_A      # back and forth on a straight line in front of the robot (Fig. 4a)
-    approaches: [1, 2, 3]
+    approaches: [1, 2, 3, 4]
   B:
     task: test_B      # Table IV
     path: test_B      # counter-clockwise around the robot's table (Fig. 4b)
-    approaches: [1, 2]
+    approaches: [1, 2, 4]
 
 participants: 27          # section 3.4
 cohort_seed: 2024         # human_tracker.participants.DEFAULT_COHORT_SEED: the study's fixed cohort
