@@ -365,11 +365,10 @@ def _skeletons_messages(schema, collected: _Collected) -> tuple[list, np.ndarray
 
 
 def _human(schema, collected: _Collected) -> HumanTrace | None:
-    if not collected.payloads:
+    decoded = _decoded(schema, collected, _skeletons_messages)
+    if decoded is None:
         return None
-    messages, log = _skeletons_messages(schema, collected)
-    if not messages:
-        return None
+    messages, log = decoded
     names: tuple[str, ...] = ()
     for message in messages:
         for person_names in message.names:
@@ -420,21 +419,35 @@ def _ragged(messages: list[dict], name: str) -> np.ndarray:
     return out
 
 
-def _sorted_time(messages: list, log: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    stamps = np.array([_stamp(m) for m in messages], dtype=np.int64)
+def _decoded(schema, collected: _Collected, decode=_decode_collected) -> tuple[list, np.ndarray] | None:
+    """``decode(schema, collected)``: the decodable messages of a topic and their log times [ns]; None when
+    the topic has no message or none decodable."""
+    if not collected.payloads:
+        return None
+    messages, log = decode(schema, collected)
+    if not messages:
+        return None
+    return messages, log
+
+
+def _time_sorted(schema, collected: _Collected) -> tuple[list[dict], np.ndarray, np.ndarray] | None:
+    """The decoded messages in time order (header stamps, else log times), their times [s] and log times
+    [s]; None as ``_decoded``."""
+    decoded = _decoded(schema, collected)
+    if decoded is None:
+        return None
+    msgs, log = decoded
+    stamps = np.array([_stamp(m) for m in msgs], dtype=np.int64)
     t = _stamp_or_log(stamps, log)
     order = np.argsort(t, kind="stable")
-    return t[order], log[order] * 1e-9, order
+    return [msgs[i] for i in order], t[order], log[order] * 1e-9
 
 
 def _safety(schema, collected: _Collected) -> SafetyTrace | None:
-    if not collected.payloads:
+    decoded = _time_sorted(schema, collected)
+    if decoded is None:
         return None
-    msgs, log = _decode_collected(schema, collected)
-    if not msgs:
-        return None
-    t, t_log, order = _sorted_time(msgs, log)
-    msgs = [msgs[i] for i in order]
+    msgs, t, t_log = decoded
     nan = math.nan
     first = msgs[0]
     return SafetyTrace(
@@ -460,13 +473,10 @@ def _safety(schema, collected: _Collected) -> SafetyTrace | None:
 
 
 def _task(schema, collected: _Collected) -> TaskTrace | None:
-    if not collected.payloads:
+    decoded = _time_sorted(schema, collected)
+    if decoded is None:
         return None
-    msgs, log = _decode_collected(schema, collected)
-    if not msgs:
-        return None
-    t, t_log, order = _sorted_time(msgs, log)
-    msgs = [msgs[i] for i in order]
+    msgs, t, t_log = decoded
     return TaskTrace(
         t_s=t,
         state=_column(msgs, "state", 0, np.uint8),
@@ -483,11 +493,10 @@ def _task(schema, collected: _Collected) -> TaskTrace | None:
 
 
 def _stops(schema, collected: _Collected) -> StopTrace | None:
-    if not collected.payloads:
+    decoded = _decoded(schema, collected)
+    if decoded is None:
         return None
-    msgs, log_ns = _decode_collected(schema, collected)
-    if not msgs:
-        return None
+    msgs, log_ns = decoded
     log = log_ns * 1e-9
     start = np.array([_stamp(m) * 1e-9 for m in msgs])
     duration = np.array(

@@ -179,12 +179,8 @@ class McapScanner:
         try:
             while pos < footer_at:
                 opcode, body = self._record(pos)
-                if opcode == OP_SCHEMA:
-                    schema = _read_record_body(Schema, body)
-                    self.schemas[schema.id] = schema
-                elif opcode == OP_CHANNEL:
-                    channel = _read_record_body(Channel, body)
-                    self.channels[channel.id] = channel
+                if opcode in (OP_SCHEMA, OP_CHANNEL):
+                    self._add_definition(opcode, body)
                 elif opcode == OP_CHUNK_INDEX:
                     chunk_index.append(self._parse_chunk_index(body))
                 elif opcode == OP_METADATA_INDEX:
@@ -199,6 +195,15 @@ class McapScanner:
         if chunk_index and all(offsets for _, offsets in chunk_index):
             self._chunk_index = sorted(chunk_index)
             self.indexed = True
+
+    def _add_definition(self, opcode: int, body: memoryview) -> None:
+        """Keep a Schema (``OP_SCHEMA``) or Channel (``OP_CHANNEL``) record by its id."""
+        if opcode == OP_SCHEMA:
+            schema = _read_record_body(Schema, body)
+            self.schemas[schema.id] = schema
+        else:
+            channel = _read_record_body(Channel, body)
+            self.channels[channel.id] = channel
 
     @staticmethod
     def _parse_chunk_index(body: memoryview) -> tuple[int, dict[int, int]]:
@@ -332,12 +337,8 @@ class McapScanner:
                         yield out
                 elif opcode == OP_MESSAGE:
                     loose += data[pos:end]
-                elif opcode == OP_SCHEMA:
-                    schema = _read_record_body(Schema, body)
-                    self.schemas[schema.id] = schema
-                elif opcode == OP_CHANNEL:
-                    channel = _read_record_body(Channel, body)
-                    self.channels[channel.id] = channel
+                elif opcode in (OP_SCHEMA, OP_CHANNEL):
+                    self._add_definition(opcode, body)
                 elif opcode == OP_METADATA:
                     self.metadata.append(_read_record_body(Metadata, body))
                 elif opcode == OP_FOOTER:

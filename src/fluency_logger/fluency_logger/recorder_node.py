@@ -28,7 +28,6 @@ text is stored). A missing or invalid parameter: one line naming it, exit status
 from __future__ import annotations
 
 import importlib
-import signal
 import sys
 import threading
 import time
@@ -39,13 +38,13 @@ import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Header
 
 from .bag_metadata import qos_profile
 from .bag_writer import SOFTWARE_VERSION, BagWriteError, BagWriter
 from .logger_params import RECORDER_NODE, RecorderParams, listed, recorder_file
 from .message_definitions import STAMP_NONE, MessageDefinition, MessageDefinitionError, load_definition
+from .node_main import run_node_until_signal
 from .node_params import ParameterError, declare_parameters, help_lines, load, wants_help
 from .ros_time import ns_to_sec_nanosec
 from .write_queue import WriteQueue
@@ -304,36 +303,26 @@ def main(args=None) -> int:
         defaults = load(RecorderParams, recorder_file(), RECORDER_NODE)
         print(HELP.format(params="\n".join(help_lines(RecorderParams, defaults))))
         return 0
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    stop = threading.Event()
 
-    def request_stop(signum, frame) -> None:
-        stop.set()
-
-    signal.signal(signal.SIGINT, request_stop)
-    signal.signal(signal.SIGTERM, request_stop)
-    node = None
-    code = 0
-    try:
-        node = RecorderNode(argv)
+    def record(node: RecorderNode, stop: threading.Event) -> None:
         executor = _make_executor(node.executor_kind)
         executor.add_node(node)
         # spin_once in the main thread: the signal handler runs between callbacks, and no cross-thread
         # executor shutdown is needed (EventsExecutor.shutdown from another thread can deadlock).
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
-    except ParameterError as err:
-        print(f"recorder: invalid parameters: {err}", file=sys.stderr)
-        code = 2
-    except BagWriteError as err:
-        print(f"recorder: {err}", file=sys.stderr)
-        code = 2
-    finally:
-        if node is not None:
-            node.finish()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+
+    return run_node_until_signal(
+        "recorder",
+        argv,
+        lambda: RecorderNode(argv),
+        record,
+        failures=[
+            (ParameterError, lambda err: f"invalid parameters: {err}"),
+            (BagWriteError, str),
+        ],
+        finish=RecorderNode.finish,
+    )
 
 
 if __name__ == "__main__":

@@ -30,20 +30,18 @@ counted, never raised.
 
 from __future__ import annotations
 
-import signal
 import sys
 import threading
 import time
 
-import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
-from rclpy.signals import SignalHandlerOptions
 
 from .bag_reader import BagError, RawMessage, iter_raw_messages, topic_qos_profiles
 from .cdr import set_stamp, stamp_ns
 from .logger_params import REPLAY_NODE, ReplayParams, listed, parse_remaps, replay_file
+from .node_main import one_line, run_node_until_signal
 from .node_params import ParameterError, declare_parameters, help_lines, load, wants_help
 from .recorder_node import message_class
 from .ros_time import ns_to_sec_nanosec
@@ -214,14 +212,8 @@ def main(args=None) -> int:
         defaults = load(ReplayParams, replay_file(), REPLAY_NODE, check=False)
         print(HELP.format(params="\n".join(help_lines(ReplayParams, defaults))))
         return 0
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    stop = threading.Event()
-    signal.signal(signal.SIGINT, lambda *_: stop.set())
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    node = None
-    code = 0
-    try:
-        node = ReplayNode(argv)
+
+    def play(node: ReplayNode, stop: threading.Event) -> None:
         from rclpy.executors import SingleThreadedExecutor
 
         executor = SingleThreadedExecutor()
@@ -237,17 +229,17 @@ def main(args=None) -> int:
                 break
             executor.spin_once(timeout_sec=0.05)
         node.play(stop, lambda timeout_s: executor.spin_once(timeout_sec=timeout_s))
-    except ParameterError as err:
-        print(f"replay: invalid parameters: {err}", file=sys.stderr)
-        code = 2
-    except (BagError, ValueError, ImportError, AttributeError) as err:
-        print(f"replay: {' '.join(str(err).split())}", file=sys.stderr)
-        code = 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+
+    return run_node_until_signal(
+        "replay",
+        argv,
+        lambda: ReplayNode(argv),
+        play,
+        failures=[
+            (ParameterError, lambda err: f"invalid parameters: {err}"),
+            ((BagError, ValueError, ImportError, AttributeError), one_line),
+        ],
+    )
 
 
 if __name__ == "__main__":

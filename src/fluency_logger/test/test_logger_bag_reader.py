@@ -145,19 +145,9 @@ def test_compiled_decoder_matches_mcap_ros2(type_name: str, data: bytes) -> None
     fast = compile_decoder(type_name, text)(data)
     slow = generate_dynamic(type_name, text)[type_name](data)
 
-    def flatten(obj, prefix=""):
-        out = {}
-        for name in obj.__slots__:
-            value = getattr(obj, name)
-            if hasattr(value, "__slots__"):
-                out.update(flatten(value, prefix + name + "."))
-            elif isinstance(value, list) and value and hasattr(value[0], "__slots__"):
-                out[prefix + name] = [flatten(v) for v in value]
-            else:
-                out[prefix + name] = value
-        return out
+    from fluency_logger.bag_reader import _flatten  # mcap_ros2's message as the flat dict of cdr_decoder
 
-    expected = flatten(slow)
+    expected = _flatten(slow)
 
     def same(a, b) -> bool:
         if isinstance(a, list) and a and isinstance(a[0], dict):

@@ -17,9 +17,8 @@ from fluency_logger.plots import PAPER_GID, plot_run, plot_study_boxplots, study
 
 sys.path.insert(0, str(Path(__file__).parent))
 import logger_messages as lm
+from logger_runs import MS, write_ten_second_run
 
-T0 = 1_700_000_000_000_000_000
-MS = 1_000_000
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
@@ -30,22 +29,12 @@ def _run_bag(folder: Path, approach: str = "optimal") -> None:
         st = bag.add_topic("/ssm/status", "ssm_interfaces/msg/SafetyStatus")
         ts = bag.add_topic("/panda/task_status", "ssm_interfaces/msg/TaskStatus")
         stop = bag.add_topic("/ssm/stop_trajectory", "trajectory_msgs/msg/JointTrajectory")
-        for i in range(0, 10_001, 2):
-            stamp = T0 + i * MS
-            t = i * 1e-3
-            speed = 0.0 if 4.0 <= t < 6.0 or t >= 10.0 else 0.5
-            bag.write(js, lm.joint_state(stamp, [0] * 7, [speed] + [0] * 6), stamp)
-            if i % 50 == 0:
-                bag.write(st, lm.safety_status(stamp, min_clearance_m=0.3, stop_requested=i == 3950), stamp)
-            if i % 20 == 0:
-                done = t >= 10.0
-                bag.write(
-                    ts,
-                    lm.task_status(stamp, elapsed_s=t, stops=int(t >= 4.0), done=done, state=4 * done),
-                    stamp,
-                )
+
+        def stop_trajectory(i: int, stamp: int) -> None:
             if i == 3950:
                 bag.write(stop, lm.stop_trajectory(stamp + 50 * MS, 0.2), stamp)
+
+        write_ten_second_run(bag, js, st, ts, stop_ms=3950, each=stop_trajectory)
 
 
 def test_cli_table_json_csv_plot(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:

@@ -15,14 +15,13 @@ from fluency_logger.metrics_cli import main
 
 sys.path.insert(0, str(Path(__file__).parent))
 import logger_messages as lm
+from logger_runs import write_ten_second_run
 
-T0 = 1_700_000_000_000_000_000
-MS = 1_000_000
 PERSON = ([(2.0, 0.0, 1.0 + 0.01 * k) for k in range(18)], [1.0] * 18)
 
 
 def _corrupted_bag(folder: Path, corrupt: bool = True) -> None:
-    """10 s run (as test_logger_cli_plots): moves at 0.5 rad/s except [4, 6) s, done at 10 s; with
+    """The 10 s run of ``logger_runs`` with Skeletons: moves at 0.5 rad/s except [4, 6) s, done at 10 s; with
     ``corrupt``, undecodable messages among the good ones: 2 JointStates (truncated, a huge declared name
     count), 1 Skeletons, 1 SafetyStatus, 1 TaskStatus."""
     with BagWriter(folder, run_metadata={"approach": "optimal"}) as bag:
@@ -30,18 +29,10 @@ def _corrupted_bag(folder: Path, corrupt: bool = True) -> None:
         sk = bag.add_topic("/human/skeletons", "ssm_interfaces/msg/Skeletons")
         st = bag.add_topic("/ssm/status", "ssm_interfaces/msg/SafetyStatus")
         ts = bag.add_topic("/panda/task_status", "ssm_interfaces/msg/TaskStatus")
-        for i in range(0, 10_001, 2):
-            stamp = T0 + i * MS
-            t = i * 1e-3
-            speed = 0.0 if 4.0 <= t < 6.0 or t >= 10.0 else 0.5
-            bag.write(js, lm.joint_state(stamp, [0] * 7, [speed] + [0] * 6), stamp)
-            if i % 50 == 0:
-                bag.write(st, lm.safety_status(stamp, min_clearance_m=0.3), stamp)
+
+        def skeletons_and_corruption(i: int, stamp: int) -> None:
             if i % 34 == 0:
                 bag.write(sk, lm.skeletons(stamp, [(1, *PERSON)]), stamp)
-            if i % 20 == 0:
-                done = t >= 10.0
-                bag.write(ts, lm.task_status(stamp, elapsed_s=t, done=done, state=4 * done), stamp)
             if corrupt and i == 5000:
                 good = lm.joint_state(stamp, [0] * 7, [0] * 7)
                 bag.write(js, good[:23], stamp)  # truncated
@@ -49,6 +40,8 @@ def _corrupted_bag(folder: Path, corrupt: bool = True) -> None:
                 bag.write(sk, lm.skeletons(stamp, [(1, *PERSON)])[:40], stamp)
                 bag.write(st, lm.safety_status(stamp)[:30], stamp)
                 bag.write(ts, b"\x00\x01\x00\x00\x01", stamp)
+
+        write_ten_second_run(bag, js, st, ts, each=skeletons_and_corruption)
 
 
 EXPECTED = {"/joint_states": 2, "/human/skeletons": 1, "/ssm/status": 1, "/panda/task_status": 1}

@@ -33,6 +33,7 @@ from ssm_interfaces.msg import Skeleton, Skeletons
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
+from fluency_logger.node_main import one_line, run_node
 from fluency_logger.node_params import ParameterError, declare_parameters, help_lines, wants_help
 from fluency_logger.ros_time import s_to_stamp
 from human_tracker.frames import SkeletonFrame
@@ -194,26 +195,17 @@ def main(argv: list[str] | None = None) -> int:
         lines = help_lines(TrackerParams, default_params())
         print(HELP.format(sk=topics.SKELETONS, mk=topics.SKELETON_MARKERS, params="\n".join(lines)))
         return 0
-    rclpy.init(args=argv)
-    node = None
-    try:
-        try:
-            node = TrackerNode(argv)
-        except ParameterError as exc:
-            print(f"tracker: invalid parameters: {exc}", file=sys.stderr)
-            return 2
-        except Exception as exc:  # sources, recordings: say why and exit
-            print(f"tracker: cannot start: {' '.join(str(exc).split())}", file=sys.stderr)
-            return 2
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return 0
+    return run_node(
+        "tracker",
+        argv,
+        lambda: TrackerNode(argv),
+        rclpy.spin,
+        start_failures=[
+            (ParameterError, lambda exc: f"invalid parameters: {exc}"),
+            # sources, recordings: say why and exit
+            (Exception, lambda exc: f"cannot start: {one_line(exc)}"),
+        ],
+    )
 
 
 if __name__ == "__main__":

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -39,6 +39,7 @@ from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from fluency_logger.cdr import stamp_ns as header_stamp_ns
+from fluency_logger.node_main import run_node
 from fluency_logger.ros_time import ns_to_sec_nanosec, s_to_sec_nanosec, stamp_to_ns, stamp_to_s
 from panda_sim_bridge import lockstep as ls
 from panda_sim_bridge.arm import ArmConfig
@@ -615,41 +616,34 @@ def main(argv: list[str] | None = None) -> int:
         print_help()
         return 0
     sys.setswitchinterval(2e-4)  # let the 1 kHz thread take the GIL quickly from the ROS executor thread
-    rclpy.init(args=argv)
-    node = None
-    code = 0
-    try:
-        try:
-            node = SimNode(file_given=params_file_given(argv))
-        except ParameterError as exc:
-            print(f"sim: invalid parameters: {exc}", file=sys.stderr)
-            return 2
-        except Exception as exc:  # a task that cannot be loaded, ...: say why and exit
-            print(f"sim: cannot start: {exc}", file=sys.stderr)
-            return 2
-        if node.p.executor == "events":
-            from rclpy.experimental import EventsExecutor
+    return run_node(
+        "sim",
+        argv,
+        lambda: SimNode(file_given=params_file_given(argv)),
+        _spin_until_done,
+        start_failures=[
+            (ParameterError, lambda exc: f"invalid parameters: {exc}"),
+            # a task that cannot be loaded, ...: say why and exit
+            (Exception, lambda exc: f"cannot start: {exc}"),
+        ],
+        failures=[(Exception, str)],
+        finish=SimNode.shutdown_loop,
+    )
 
-            executor = EventsExecutor()
-        else:
-            executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        node.start()
-        while rclpy.ok() and not node.finished.is_set():
-            executor.spin_once(timeout_sec=0.1)
-        code = node.exit_code
-    except (KeyboardInterrupt, ExternalShutdownException):
-        code = 0
-    except Exception as exc:
-        print(f"sim: {exc}", file=sys.stderr)
-        code = 2
-    finally:
-        if node is not None:
-            node.shutdown_loop()
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return code
+
+def _spin_until_done(node: SimNode) -> int:
+    """Spin the node's executor until the task is done or the context is shut down: the node's exit code."""
+    if node.p.executor == "events":
+        from rclpy.experimental import EventsExecutor
+
+        executor = EventsExecutor()
+    else:
+        executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    node.start()
+    while rclpy.ok() and not node.finished.is_set():
+        executor.spin_once(timeout_sec=0.1)
+    return node.exit_code
 
 
 if __name__ == "__main__":

@@ -44,8 +44,9 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from fluency_logger import ros_time
 from fluency_logger.cdr import stamp_ns
+from fluency_logger.node_main import run_node
 from fluency_logger.ros_time import stamp_to_s
-from ssm_supervisor import topics
+from ssm_supervisor import input_checks, topics
 from ssm_supervisor.capsule_markers import capsule_cylinder
 from ssm_supervisor.capsules import SkeletonError, reorder_keypoints
 from ssm_supervisor.cycle import CycleResult, StepOutput, Supervisor, no_people
@@ -63,14 +64,7 @@ from ssm_supervisor.input_buffer import (
     SkeletonSample,
     usable_sample,  # noqa: F401  (re-exported: tests/test_supervisor_node.py)
 )
-from ssm_supervisor.input_checks import (
-    InputLimits,
-    frame_error,
-    joint_state_error,
-    reference_error,
-    skeletons_error,
-    undecodable_error,
-)
+from ssm_supervisor.input_checks import InputLimits
 from ssm_supervisor.params import (
     NODE_NAME,
     ParameterError,
@@ -205,7 +199,7 @@ def _checked_message(data: bytes, msg_type, check, limits: InputLimits):
     try:
         return deserialize_message(data, msg_type)
     except Exception:
-        raise ValueError(undecodable_error(len(data))) from None
+        raise ValueError(input_checks.undecodable_error(len(data))) from None
 
 
 def _take_raw(sub) -> list[bytes]:
@@ -351,7 +345,9 @@ class SupervisorNode(Node):
     def _joint_state_sample(self, data: bytes) -> JointStateSample:
         stamp = header_stamp_s(data)
         try:
-            q, dq = joint_state_arrays(_checked_message(data, JointState, joint_state_error, self._limits))
+            q, dq = joint_state_arrays(
+                _checked_message(data, JointState, input_checks.joint_state_error, self._limits)
+            )
             return JointStateSample(stamp, q, dq)
         except Exception as exc:  # a bad message is an input fault (the core's reason), not a crash
             return JointStateSample(stamp, error=str(exc))
@@ -359,7 +355,9 @@ class SupervisorNode(Node):
     def _reference_sample(self, data: bytes) -> ReferenceSample:
         try:
             return ReferenceSample(
-                reference_window(_checked_message(data, JointTrajectory, reference_error, self._limits))
+                reference_window(
+                    _checked_message(data, JointTrajectory, input_checks.reference_error, self._limits)
+                )
             )
         except Exception as exc:
             return ReferenceSample(None, f"reference window ignored: {exc}")
@@ -367,8 +365,8 @@ class SupervisorNode(Node):
     def _skeleton_sample(self, data: bytes) -> SkeletonSample:
         stamp = header_stamp_s(data)
         try:
-            msg = _checked_message(data, Skeletons, skeletons_error, self._limits)
-            wrong_frame = frame_error(msg.header.frame_id)
+            msg = _checked_message(data, Skeletons, input_checks.skeletons_error, self._limits)
+            wrong_frame = input_checks.frame_error(msg.header.frame_id)
             if wrong_frame:  # keypoints in another frame: not compared with the robot (cycle: a fault)
                 raise ValueError(wrong_frame)
             return SkeletonSample(stamp, *skeleton_arrays(msg))
@@ -633,26 +631,15 @@ def main(argv: list[str] | None = None) -> int:
             )  # fmt: skip
         )
         return 0
-    rclpy.init(args=argv)
-    node = None
-    try:
-        node = SupervisorNode(file_given=params_file_given(argv))
-        rclpy.spin(node)
-    except ParameterError as exc:
-        print(f"supervisor: invalid parameters: {exc}", file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    except RuntimeError:
-        if rclpy.ok():
-            raise
+    return run_node(
+        "supervisor",
+        argv,
+        lambda: SupervisorNode(file_given=params_file_given(argv)),
+        rclpy.spin,
+        failures=[(ParameterError, lambda exc: f"invalid parameters: {exc}")],
         # SIGINT shut the context down while the executor was taking a message: a normal end
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return 0
+        ended_by_shutdown=(RuntimeError,),
+    )
 
 
 if __name__ == "__main__":
