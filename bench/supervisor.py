@@ -27,8 +27,9 @@ Times are wall clock (``*_ms``) and, next to them, the CPU time of this thread (
 the time the thread waited for a core): on a machine shared with other jobs the wall-clock p99 shows their
 load, the CPU p99 the cost of the computation. The 1-minute load average is recorded.
 
-Writes build/bench/supervisor.json. Run: ``.venv/bin/python bench/supervisor.py`` from the repository root
-(about 1-2 minutes on 2 cores; ``--states N`` for a shorter run).
+Writes build/bench/supervisor.json (``--out``). Run: ``.venv/bin/python bench/supervisor.py`` from the
+repository root (about 1-2 minutes on 2 cores; ``--states N`` for a shorter run). Issue 14 alone:
+``--strategies optimal_exact speed_scaling --distance-calls 0`` (steps 2 and 5 for those two).
 """
 
 from __future__ import annotations
@@ -402,49 +403,54 @@ def distance_step(n_calls: int) -> dict:
     return out
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--states", type=int, default=2000, help="number of states (half per task)")
-    ap.add_argument("--distance-calls", type=int, default=2000)
-    ap.add_argument("--converged-states", type=int, default=200, help="states for IPOPT with max_iter 100")
-    args = ap.parse_args()
-    from ssm_supervisor.robot_model import PandaModel
-
-    t_start = time.perf_counter()
-    load_start = os.getloadavg()[0]
-    model = PandaModel()
-    inputs = make_inputs(args.states)
+def time_strategies(names, inputs, model) -> tuple[dict, dict]:
+    """Step 2 for the strategies ``names``: per-state records and summaries, printed."""
     records, summary = {}, {}
-    for name in STRATEGIES:
+    for name in names:
         records[name] = run_cycles(name, inputs, model)
-        summary[name] = strategy_summary(records[name])
-        s, st = summary[name], summary[name]["strategy_step"]
+        summary[name] = s = strategy_summary(records[name])
+        st = s["strategy_step"]
         print(
             f"{name:14s} cycle p50 {s['p50_ms']:.3f} ms  p99 {s['p99_ms']:.3f} ms  "
             f"(CPU p99 {s['cpu_p99_ms']:.3f} ms)  (strategy step p50 "
             f"{st.get('p50_ms', float('nan')):.3f} p99 {st.get('p99_ms', float('nan')):.3f} ms)  fallbacks "
             f"{s['fallbacks']}  mean t_s A {s['mean_t_s_s']['A']:.3f} B {s['mean_t_s_s']['B']:.3f} s"
         )
+    return records, summary
+
+
+def exact_against_ipopt(records, model, converged_states: int) -> dict:
+    """Step 3, printed."""
     cmp_ = compare(records["optimal_exact"], records["optimal_ipopt"])
     print(
         f"exact vs ipopt: speedup median {cmp_['speedup_median']:.1f}x, "
         f"max t_s excess {cmp_['max_ts_excess_s']:.2e} s"
         f" over {cmp_['states_compared']} states, ipopt fallbacks {cmp_['ipopt_fallbacks']}"
     )
-    conv = converged_ipopt(records["optimal_exact"], model, args.converged_states)
+    conv = converged_ipopt(records["optimal_exact"], model, converged_states)
     cmp_["ipopt_max_iter_100"] = conv
     print(
         f"ipopt max_iter 100 on {conv['states']} states: solve p50 {conv['solve']['p50_ms']:.2f} ms, "
         f"max |t_s difference| {conv['max_abs_ts_difference_s']:.2e} s, fallbacks {conv['fallbacks']}"
     )
-    dist = distance_step(args.distance_calls)
+    return cmp_
+
+
+def print_distance(dist: dict) -> None:
     for k, v in dist.items():
         print(
             f"distance step {k:>2s} people ({v['capsules']} capsules): "
             f"p50 {v['p50_ms']:.4f} ms  p99 {v['p99_ms']:.4f} ms  (CPU p99 {v['cpu_p99_ms']:.4f} ms)"
         )
-    ratio = summary["speed_scaling"]["p99_ms"] / summary["optimal_exact"]["p99_ms"]
-    print(f"speed_scaling cycle p99 / optimal_exact cycle p99 = {ratio:.2f} (target <= 2)")
+
+
+def speed_scaling_steps(summary, inputs, model) -> dict:
+    """Step 5 (speed_scaling and optimal_exact both timed), printed: the result's entries of issue 14."""
+    ss, opt = summary["speed_scaling"], summary["optimal_exact"]
+    ratio, cpu_ratio = ss["p99_ms"] / opt["p99_ms"], ss["cpu_p99_ms"] / opt["cpu_p99_ms"]
+    print(
+        f"speed_scaling cycle p99 / optimal_exact cycle p99 = {ratio:.2f} (CPU {cpu_ratio:.2f}; target <= 2)"
+    )
     interleaved = speed_scaling_against_optimal(inputs, model)
     for label, v in interleaved.items():
         print(
@@ -452,6 +458,64 @@ def main() -> None:
             f"optimal_exact {v['optimal_exact']['p99_ms']:.2f} ms = {v['p99_ratio']:.2f} "
             f"(CPU {v['cpu_p99_ratio']:.2f}); checks per cycle {v['speed_scaling_checks_per_cycle']}"
         )
+    return {
+        "speed_scaling_p99_over_optimal_exact_p99": ratio,
+        "speed_scaling_cpu_p99_over_optimal_exact_cpu_p99": cpu_ratio,
+        "speed_scaling_vs_optimal_exact_interleaved": interleaved,
+    }
+
+
+def targets(summary, cmp_, dist, ss) -> dict:
+    """The targets whose measures ran."""
+    out = {}
+    if "optimal_exact" in summary:
+        out["optimal_exact_cycle_p99_le_2ms"] = summary["optimal_exact"]["p99_ms"] <= 2.0
+        out["optimal_exact_cycle_cpu_p99_le_2ms"] = summary["optimal_exact"]["cpu_p99_ms"] <= 2.0
+    if cmp_:
+        out["exact_at_least_10x_faster_than_ipopt"] = cmp_["speedup_median"] >= 10.0
+    if dist:
+        out["distance_16_people_p99_le_0p2ms"] = dist["16"]["p99_ms"] <= 0.2
+        out["distance_16_people_cpu_p99_le_0p2ms"] = dist["16"]["cpu_p99_ms"] <= 0.2
+    if ss:
+        out["speed_scaling_cycle_p99_le_2x_optimal_exact"] = (
+            ss["speed_scaling_p99_over_optimal_exact_p99"] <= 2.0
+        )
+        out["speed_scaling_cycle_cpu_p99_le_2x_optimal_exact"] = (
+            ss["speed_scaling_cpu_p99_over_optimal_exact_cpu_p99"] <= 2.0
+        )
+        near = ss["speed_scaling_vs_optimal_exact_interleaved"]["near"]
+        out["speed_scaling_interleaved_p99_le_2x_optimal_exact"] = near["p99_ratio"] <= 2.0
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--states", type=int, default=2000, help="number of states (half per task)")
+    ap.add_argument("--distance-calls", type=int, default=2000, help="0: no distance step (step 4)")
+    ap.add_argument("--converged-states", type=int, default=200, help="states for IPOPT with max_iter 100")
+    ap.add_argument(
+        "--strategies",
+        nargs="+",
+        choices=STRATEGIES,
+        default=list(STRATEGIES),
+        help="strategies of step 2 (default all); step 3 runs with optimal_exact and optimal_ipopt, step 5 "
+        "with optimal_exact and speed_scaling (e.g. --strategies optimal_exact speed_scaling)",
+    )
+    ap.add_argument("--out", type=Path, default=OUT, help="result file (default build/bench/supervisor.json)")
+    args = ap.parse_args()
+    from ssm_supervisor.robot_model import PandaModel
+
+    t_start = time.perf_counter()
+    load_start = os.getloadavg()[0]
+    model = PandaModel()
+    inputs = make_inputs(args.states)
+    records, summary = time_strategies([n for n in STRATEGIES if n in args.strategies], inputs, model)
+    both = {"optimal_exact", "optimal_ipopt"} <= records.keys()
+    cmp_ = exact_against_ipopt(records, model, args.converged_states) if both else {}
+    dist = distance_step(args.distance_calls) if args.distance_calls > 0 else {}
+    print_distance(dist)
+    both = {"optimal_exact", "speed_scaling"} <= records.keys()
+    ss = speed_scaling_steps(summary, inputs, model) if both else {}
     result = {
         "states": len(inputs),
         "states_per_task": {"A": args.states // 2, "B": args.states // 2},
@@ -460,24 +524,16 @@ def main() -> None:
         "distance_p99_ms": {k: v["p99_ms"] for k, v in dist.items()},
         "distance_cpu_p99_ms": {k: v["cpu_p99_ms"] for k, v in dist.items()},
         "distance": dist,
-        "targets": {
-            "optimal_exact_cycle_p99_le_2ms": summary["optimal_exact"]["p99_ms"] <= 2.0,
-            "exact_at_least_10x_faster_than_ipopt": cmp_["speedup_median"] >= 10.0,
-            "distance_16_people_p99_le_0p2ms": dist["16"]["p99_ms"] <= 0.2,
-            "optimal_exact_cycle_cpu_p99_le_2ms": summary["optimal_exact"]["cpu_p99_ms"] <= 2.0,
-            "distance_16_people_cpu_p99_le_0p2ms": dist["16"]["cpu_p99_ms"] <= 0.2,
-            "speed_scaling_cycle_p99_le_2x_optimal_exact": ratio <= 2.0,
-            "speed_scaling_interleaved_p99_le_2x_optimal_exact": interleaved["near"]["p99_ratio"] <= 2.0,
-        },
-        "speed_scaling_p99_over_optimal_exact_p99": ratio,
-        "speed_scaling_vs_optimal_exact_interleaved": interleaved,
+        "targets": targets(summary, cmp_, dist, ss),
+        **ss,
         "load_average_1min_start": load_start,
         "load_average_1min": os.getloadavg()[0],
         "wall_time_s": time.perf_counter() - t_start,
     }
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    OUT.write_text(json.dumps(result, indent=2))
-    print(f"targets: {result['targets']}  ({result['wall_time_s']:.0f} s) -> {OUT.relative_to(ROOT)}")
+    out = args.out.resolve()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=2))
+    print(f"targets: {result['targets']}  ({result['wall_time_s']:.0f} s) -> {out}")
 
 
 if __name__ == "__main__":

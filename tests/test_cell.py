@@ -70,8 +70,8 @@ def lost_messages(bag_dir: Path) -> dict[str, int]:
     return {topic: n for topic, n in lost.items() if n}
 
 
-def status_reasons(bag_dir: Path) -> list[str]:
-    """SafetyStatus.reason of every cycle of a bag (decoded with the schema stored in the bag)."""
+def decoded_field(bag_dir: Path, topic: str, name: str) -> list:
+    """Field ``name`` of every message on ``topic`` of a bag (decoded with the schema stored in the bag)."""
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
@@ -79,7 +79,28 @@ def status_reasons(bag_dir: Path) -> list[str]:
 
     with open(resolve_mcap_path(bag_dir), "rb") as handle:
         reader = make_reader(handle, decoder_factories=[DecoderFactory()])
-        return [msg.reason for _, _, _, msg in reader.iter_decoded_messages(topics=["/ssm/status"])]
+        return [getattr(msg, name) for _, _, _, msg in reader.iter_decoded_messages(topics=[topic])]
+
+
+def status_reasons(bag_dir: Path) -> list[str]:
+    """SafetyStatus.reason of every cycle of a bag."""
+    return decoded_field(bag_dir, "/ssm/status", "reason")
+
+
+@pytest.fixture(scope="module")
+def walking_cell(tmp_path_factory):
+    """run(approach): the Test A cell of participant 7 (walking the robot's path) with ``approach``, run once
+    per module: Approach 1's serves its own test and Approach 4's comparison."""
+    cells: dict = {}
+
+    def run(approach: str):
+        if approach not in cells:
+            cells[approach] = cell(
+                tmp_path_factory.mktemp(approach), approach, approach=approach, participant=7
+            )
+        return cells[approach]
+
+    return run
 
 
 def test_no_human_task_takes_its_nominal_time(tmp_path) -> None:
@@ -94,8 +115,8 @@ def test_no_human_task_takes_its_nominal_time(tmp_path) -> None:
 # robot while a participant paces Test A's path, so the task does not end within the test's time limit (the
 # in-process study measures it: src/ssm_bringup/README.md, "Study"); its zone radius is tested in-process.
 @pytest.mark.parametrize("approach", ["optimal", "linear_search"])
-def test_participant_walking_test_a_stops_and_resumes_without_contact(tmp_path, approach) -> None:
-    report, arrays = cell(tmp_path, approach, approach=approach, participant=7)
+def test_participant_walking_test_a_stops_and_resumes_without_contact(walking_cell, approach) -> None:
+    report, arrays = walking_cell(approach)
     metrics = compute_metrics(arrays)
     assert report.done and metrics.completed
     assert metrics.r_stops >= 1, "the participant never made the robot stop"
@@ -107,6 +128,25 @@ def test_participant_walking_test_a_stops_and_resumes_without_contact(tmp_path, 
     assert len(stops) == len(requested) >= 1
     assert np.allclose(np.asarray(stops.start_s) - requested, T_R_S, atol=1e-6)
     assert int(arrays.task.late_stops[-1]) == 0
+
+
+def test_speed_scaling_slows_the_live_cell_down_on_the_robots_preview(walking_cell) -> None:
+    """Approach 4 over DDS (issue 14): the supervisor predicts its candidates on /panda/scaling_preview, so it
+    sends overrides between 0 and 1 (without a preview only 0 or 1: Approach 1's decision), the robot
+    follows them, and the task ends with fewer stops than Approach 1's on the same walk, without contact."""
+    report, arrays = walking_cell("speed_scaling")
+    a4 = compute_metrics(arrays)
+    assert report.done and a4.completed and a4.contacts == 0
+    assert any(True for _ in iter_raw_messages(report.bag_dir, ["/panda/scaling_preview"]))
+    commanded = np.asarray(decoded_field(report.bag_dir, "/ssm/status", "speed_override"))
+    assert ((commanded > 0.0) & (commanded < 1.0)).sum() >= 5, "no override between 0 and 1: no preview used"
+    followed = np.asarray(decoded_field(report.bag_dir, "/panda/task_status", "speed_override"))
+    states = np.asarray(decoded_field(report.bag_dir, "/panda/task_status", "state_name"))
+    assert ((followed > 0.05) & (followed < 0.95) & (states == "running")).any(), "the robot never ran slower"
+    _, optimal = walking_cell("optimal")
+    a1 = compute_metrics(optimal)
+    assert (a4.t_time_s, a4.r_stops) != (a1.t_time_s, a1.r_stops)
+    assert a4.r_stops < a1.r_stops, (a4.r_stops, a1.r_stops)  # slow down instead of stopping
 
 
 def test_supervisor_killed_robot_rests_within_t_r_plus_t_s_wc(tmp_path, processes) -> None:

@@ -3,13 +3,14 @@
 <package format="3">
   <name>ssm_interfaces</name>
   <version>0.1.0</version>
-  <description>Messages of the SSM cell: Skeleton, Skeletons, SafetyStatus, TaskStatus.</description>
+  <description>Messages of the SSM cell: Skeleton, Skeletons, SafetyStatus, TaskStatus, AlphaTransition, ScalingPreview.</description>
   <maintainer email="maintainers@ssm-cell.invalid">SSM cell maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <buildtool_depend>ament_cmake</buildtool_depend>
   <buildtool_depend>rosidl_default_generators</buildtool_depend>
 
+  <depend>builtin_interfaces</depend>
   <depend>std_msgs</depend>
   <depend>geometry_msgs</depend>
 

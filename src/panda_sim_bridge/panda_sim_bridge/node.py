@@ -4,7 +4,10 @@ A dedicated loop thread owns the simulation: every 1 ms tick it applies the inpu
 executor and the arm, and publishes /joint_states (and /clock in sim-time runs); every 10 ms the reference
 window on /panda/reference, every 20 ms /panda/task_status. In real time the thread sleeps to absolute
 deadlines (monotonic clock) and catches up back-to-back if it falls behind; the ROS executor thread only
-turns incoming messages into queued inputs. Stamps are tick times: origin + k x 1 ms.
+turns incoming messages into queued inputs. Stamps are tick times: origin + k x 1 ms. When the executor
+follows a speed override (Approach 4), also /panda/scaling_preview (``preview``: the planned rate and the
+path ahead for the supervisor), at the tick an input changed it or the executor's mode changed, and once
+per supervisor period otherwise.
 
 A thin shell: the parameters are ``sim_params.SimParams`` (values: the ``sim`` section of ssm_bringup's
 ``cell.yaml``, taken when no parameter file is given; a given file must be complete), the pacing and the
@@ -34,16 +37,18 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from ssm_interfaces.msg import SafetyStatus, Skeletons, TaskStatus
+from ssm_interfaces.msg import SafetyStatus, ScalingPreview, Skeletons, TaskStatus
 from std_msgs.msg import Header
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from trajectory_msgs.msg import JointTrajectory
 
 from fluency_logger.cdr import stamp_ns as header_stamp_ns
+from fluency_logger.cdr_arrays import JointStateEncoder, TrajectoryEncoder, durations_ns
 from fluency_logger.node_main import run_node
-from fluency_logger.ros_time import ns_to_sec_nanosec, s_to_sec_nanosec, stamp_to_ns, stamp_to_s
+from fluency_logger.ros_time import ns_to_sec_nanosec, stamp_to_ns, stamp_to_s
 from panda_sim_bridge import lockstep as ls
 from panda_sim_bridge.arm import ArmConfig
 from panda_sim_bridge.executor import ExecutorConfig
+from panda_sim_bridge.preview import PreviewCadence, message_fields, scaling_preview
 from panda_sim_bridge.sim_params import (
     NODE_NAME,
     ParameterError,
@@ -106,6 +111,12 @@ TOPICS = (
     ("publishes", "/panda/reference", "trajectory_msgs/JointTrajectory", "next 0.25 s every 5 ms, 100 Hz"),
     ("publishes", "/panda/task_status", "ssm_interfaces/TaskStatus", "50 Hz"),
     ("publishes", "/clock", "rosgraph_msgs/Clock", "every clock_period_s of sim time (sim-time runs only)"),
+    (
+        "publishes",
+        "/panda/scaling_preview",
+        "ssm_interfaces/ScalingPreview",
+        "speed_override only: on change, at least once per supervisor period",
+    ),
     (
         "subscribes",
         "/ssm/stop_trajectory",
@@ -288,6 +299,17 @@ class SimNode(Node):
         self.create_subscription(JointTrajectory, topics.STOP_TRAJECTORY, self._on_stop, reliable)
         self.create_subscription(SafetyStatus, topics.SAFETY_STATUS, self._on_status, reliable)
         self.follow_override = p.speed_override
+        # Approach 4: the executor's plan for the supervisor's candidates (``preview``), only when it follows
+        # an override; the horizon and the period are the supervisor's (its parameter file)
+        self.pub_preview = (
+            self.create_publisher(ScalingPreview, topics.SCALING_PREVIEW, kept(1.0 / timing.period_s))
+            if self.follow_override
+            else None
+        )
+        self.preview_horizon_s = timing.preview_horizon_s
+        self.preview_cadence = PreviewCadence(ls.tick_every(timing.period_s))
+        self.inputs_applied = 0  # inputs drained into the executor (a change of the preview)
+        self.preview_status_ns = 0  # stamp of the newest status whose override the executor has
         if self.lockstep_skeletons:
             self.create_subscription(Skeletons, topics.SKELETONS, self._on_skeletons, reliable, raw=True)
         for name in self.recorders:
@@ -295,14 +317,11 @@ class SimNode(Node):
                 Header, topics.recorder_progress(name), lambda data, n=name: self._on_progress(n, data), reliable,
                 raw=True,
             )  # fmt: skip
-        self._js = JointState(name=list(JOINT_NAMES))
-        self._ref = JointTrajectory(joint_names=list(JOINT_NAMES))
-        self._ref_points = []
+        # the 1 kHz joint states and the reference windows are published pre-serialized (``cdr_arrays``)
+        self._js = JointStateEncoder(JOINT_NAMES)
         w = self.sim.reference_window()
-        for t in w.times_s - w.times_s[0]:
-            pt = JointTrajectoryPoint()
-            pt.time_from_start.sec, pt.time_from_start.nanosec = s_to_sec_nanosec(t)
-            self._ref_points.append(pt)
+        self._ref = TrajectoryEncoder(JOINT_NAMES)
+        self._ref_times_ns = durations_ns(w.times_s - w.times_s[0])
         self._thread = threading.Thread(target=self._loop, name="sim-1kHz", daemon=True)
         mode = "sim time (/clock)" if self.sim_time else "real time"
         self.get_logger().info(
@@ -383,6 +402,7 @@ class SimNode(Node):
         sim = self.sim
         while self.inbox:
             kind, value = self.inbox.popleft()
+            self.inputs_applied += 1
             try:
                 if kind == "status":
                     clear, stamp_ns = value
@@ -391,6 +411,7 @@ class SimNode(Node):
                     alpha, stamp_ns = value
                     start = self._task_time(stamp_ns) if stamp_ns else sim.time_s
                     sim.push_override(alpha, start + self.override_delay_s)
+                    self.preview_status_ns = max(self.preview_status_ns, stamp_ns)
                 elif kind == "stop":
                     stamp_ns, t_s, q, dq, ddq = value
                     start = self._task_time(stamp_ns) if stamp_ns else sim.time_s
@@ -477,6 +498,8 @@ class SimNode(Node):
                 self.stats.record(t_pub, int(t_wake - deadline), t_pub - t_wake)
             if k % ref_every == 0:
                 self._publish_reference(stamp_ns)
+            if self.pub_preview is not None and self.preview_cadence.due(k, (sim.mode, self.inputs_applied)):
+                self._publish_preview(stamp_ns)
             if k % status_every == 0:
                 self._publish_status(stamp_ns)
             if k - last_log >= 10_000 and not self.sim_time:
@@ -569,23 +592,29 @@ class SimNode(Node):
 
     def _publish_joint_state(self, stamp_ns: int) -> None:
         arm = self.sim.arm
-        msg = self._js
-        self._stamp(msg.header, stamp_ns)
-        msg.position = arm.q.tolist()
-        msg.velocity = arm.dq.tolist()
-        msg.effort = arm.effort().tolist()
-        self.pub_js.publish(msg)
+        self.pub_js.publish(self._js.encode(stamp_ns, arm.q, arm.dq, arm.effort()))
 
     def _publish_reference(self, stamp_ns: int) -> None:
         w = self.sim.reference_window()
-        msg = self._ref
+        self.pub_ref.publish(self._ref.encode(stamp_ns, self._ref_times_ns, w.q, w.dq, w.ddq))
+
+    def _publish_preview(self, stamp_ns: int) -> None:
+        """/panda/scaling_preview at this tick (``preview.message_fields``; times on the header's clock)."""
+        fields = message_fields(
+            scaling_preview(self.sim.executor, self.preview_horizon_s), self.origin_ns * 1e-9
+        )
+        msg = ScalingPreview()
         self._stamp(msg.header, stamp_ns)
-        for i, pt in enumerate(self._ref_points):
-            pt.positions = w.q[i].tolist()
-            pt.velocities = w.dq[i].tolist()
-            pt.accelerations = w.ddq[i].tolist()
-        msg.points = self._ref_points
-        self.pub_ref.publish(msg)
+        msg.status_stamp.sec, msg.status_stamp.nanosec = ns_to_sec_nanosec(self.preview_status_ns)
+        msg.running = fields["running"]
+        for name, value in (("schedule", fields["schedule"]), ("previous", fields["previous"])):
+            if value is not None:
+                target = getattr(msg, name)
+                target.t_start_s, target.s_start_s, target.coeffs, target.duration_s, target.target = value
+        msg.has_previous = fields["previous"] is not None
+        msg.path_ends = fields["path_ends"]
+        msg.s, msg.q, msg.dq_ds, msg.d2q_ds2 = fields["s"], fields["q"], fields["dq_ds"], fields["d2q_ds2"]
+        self.pub_preview.publish(msg)
 
     def _publish_status(self, stamp_ns: int) -> None:
         s = self.sim.status()

@@ -12,7 +12,7 @@ Numbers that are the supervisor's are not repeated here (``SupervisorTiming``): 
 ``watchdog_timeout_cycles`` supervisor periods (timing.rate_hz), the fail-safe stops take the supervisor's
 t_s,wc (stop_time.t_s_wc_s) and a speed override takes effect t_r (timing.reaction_time_s) after its status
 stamp, all read from the supervisor's parameter file (``supervisor_params_file``, "" = the packaged
-``optimal.yaml``).
+``optimal.yaml``); so is the path-time horizon of the scaling preview (``SupervisorTiming.preview_horizon_s``).
 
 Doubles accept integers (``-p rate:=5``), unlike the other nodes' strict types.
 """
@@ -64,7 +64,7 @@ class SimParams:
     speed_override: bool = param(
         "follow the speed override (Approach 4, issue 14): SafetyStatus.speed_override, the value of"
         " /ssm/speed_override in the stamped status of its cycle, takes effect t_r after its stamp t0;"
-        " none for 0.1 s while moving -> stop"
+        " none for 0.1 s while moving -> stop; publishes the executor's plan on /panda/scaling_preview"
     )
     plant_friction: str = param("dynamic mode: friction of the simulated robot (none, viscous_coulomb, gaz)")
     controller_friction: str = param("dynamic mode: friction the tracking controller compensates")
@@ -224,6 +224,14 @@ class SupervisorTiming:
     period_s: float
     stop_time_wc_s: float
     reaction_time_s: float
+
+    @property
+    def preview_horizon_s(self) -> float:
+        """Path time the scaling preview covers (Approach 4): the supervisor's largest ask, from its period
+        and t_r (``ssm_supervisor.path_preview_msg.preview_horizon_s``)."""
+        from ssm_supervisor.path_preview_msg import preview_horizon_s
+
+        return preview_horizon_s(self.period_s, self.reaction_time_s)
 
 
 def supervisor_timing(p: SimParams) -> SupervisorTiming:

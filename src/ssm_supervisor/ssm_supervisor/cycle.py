@@ -50,13 +50,14 @@ from ssm_supervisor.reference import ReferenceWindow
 from ssm_supervisor.resume_gate import ResumeGate
 from ssm_supervisor.stop_trajectory import InvalidStateError, StopTrajectory, validate_state
 from ssm_supervisor.zones import (
+    LeadStates,
     Zones,
     capsule_speed_m_s,
     endpoint_speed,
     human_allowance_m,
-    lead_motion_m,
+    lead_states,
     size_zones,
-    stop_kinematics,
+    stop_and_lead_kinematics,
 )
 
 DECISION_CLEAR = "clear"
@@ -94,6 +95,9 @@ class CycleInputs:
     skeleton_error: str = ""
     joint_state_error: str = ""
     path_preview: object | None = None  # Approach 4: the executor's planned rate and path (speed_scaling.py)
+    # Approach 4: no path_preview because it is missing, stale or invalid (not because the task is not
+    # running): the robot may be running at the last override, so a passing check holds it (speed_scaling.py)
+    path_preview_missing: bool = False
 
 
 @dataclass(frozen=True)
@@ -455,7 +459,8 @@ class _Cycle:
         )
 
     def _sizing_stop(self, t0: float, lead: float, trajectory, q, dq):
-        """(stop, lead motion (k,) or None, solve time) the zones are sized with (``zones`` docstring).
+        """(stop, lead motion (k,), its states (``zones.LeadStates``, ``_zones`` computes it) or None, solve
+        time) the zones are sized with (``zones`` docstring).
 
         Table I (lead = t_r): this cycle's stop, S_r from its start speed. Zones valid until the next cycle
         (lead = T + t_r): the stop the next cycle would plan, from the reference state at t0 + lead, and the
@@ -469,9 +474,8 @@ class _Cycle:
         nodes = p.zones.quadrature_nodes
         if ref is not None:
             state = ref.state_at(t0 + lead)
-            motion = (
-                lead_motion_m(self.model, ref.state_at, t0, lead, nodes) if p.approach == "optimal" else None
-            )
+            # the lead motion's states; their velocities with the stop's (``_zones``: one batch)
+            motion = lead_states(ref.state_at, t0, lead, nodes) if p.approach == "optimal" else None
         elif q is not None:
             dt = t0 + lead - float(self.inputs.joint_state_stamp_s)
             state = (q + dq * dt, dq.copy(), np.zeros_like(q))
@@ -493,9 +497,12 @@ class _Cycle:
         approach = p.approach
         if trajectory is None:
             approach = "static"  # nothing to integrate: the largest zones, for display (this is a fault)
-        kin = None
+        kin, states = None, lead_motion if isinstance(lead_motion, LeadStates) else None
+        if states is not None:
+            lead_motion = None  # computed with the stop's kinematics (none for the static zones)
         if approach != "static":
-            kin = stop_kinematics(self.model, trajectory, p.zones.quadrature_nodes)
+            kin, motion = stop_and_lead_kinematics(self.model, trajectory, p.zones.quadrature_nodes, states)
+            lead_motion = lead_motion if states is None else motion
         t_s = trajectory.stop_time_s if trajectory is not None else p.stop_time.t_s_wc_s
         directions = pairs.directions() if pairs is not None else None
         return size_zones(

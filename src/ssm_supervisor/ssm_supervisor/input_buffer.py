@@ -12,7 +12,10 @@ uses) into a sample and hands it to an ``InputBuffer``:
 - ``install``: the taken sample becomes the input's newest usable one (it stays until a newer one comes,
   and ages into a fault in the cycle if none does);
 - ``cycle_inputs``: the ``cycle.CycleInputs`` of t0 from the installed samples, conversion errors
-  included (a malformed joint state or skeleton message is the core's fault, with its reason).
+  included (a malformed joint state or skeleton message is the core's fault, with its reason); with
+  ``preview`` (Approach 4) the installed scaling preview as ``path_preview`` when
+  ``path_preview_msg.usable_preview`` accepts it (else None: Approach 4 decides as Approach 1), and why not
+  in ``preview_problem``.
 
 ``SkeletonLockstep`` is the sim-time lockstep rule of the skeleton wait: given the newest skeleton stamp,
 t0, the lag and the time waited, wait for the frame the simulated robot waited for, take what is there, or
@@ -28,12 +31,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ssm_supervisor.cycle import CycleInputs, no_people
+from ssm_supervisor.path_preview_msg import PreviewSample, usable_preview
 from ssm_supervisor.reference import ReferenceWindow
 
 SAME_INSTANT_S = 1e-6  # stamps this close to t0 are of t0 (float seconds: 1200000000 ns * 1e-9 > 1.2)
 MAX_PENDING = 8  # samples kept per input between two cycles
-JOINT_STATES, REFERENCE, SKELETONS = "joint_states", "reference", "skeletons"
-INPUTS = (JOINT_STATES, REFERENCE, SKELETONS)
+JOINT_STATES, REFERENCE, SKELETONS, PREVIEW = "joint_states", "reference", "skeletons", "scaling_preview"
+INPUTS = (JOINT_STATES, REFERENCE, SKELETONS, PREVIEW)
 
 
 def usable_sample(samples: list, t0_s: float, period_s: float) -> tuple[object | None, object | None]:
@@ -94,6 +98,8 @@ class InputBuffer:
         self.joint_state: JointStateSample | None = None
         self.skeletons: SkeletonSample | None = None
         self.reference: ReferenceSample | None = None
+        self.preview: PreviewSample | None = None
+        self.preview_problem = ""  # why the last cycle_inputs(preview=True) had no path_preview ("": normal)
 
     def add(self, name: str, stamp_s: float, sample: object) -> None:
         """Queue ``sample`` of input ``name`` (stamped ``stamp_s``) for the next cycles."""
@@ -117,9 +123,11 @@ class InputBuffer:
                 taken[name] = use[1]
         return taken
 
-    def install(self, sample: JointStateSample | SkeletonSample | ReferenceSample) -> None:
+    def install(self, sample: JointStateSample | SkeletonSample | ReferenceSample | PreviewSample) -> None:
         """``sample`` becomes the newest usable one of its input."""
-        if isinstance(sample, JointStateSample):
+        if isinstance(sample, PreviewSample):
+            self.preview = sample
+        elif isinstance(sample, JointStateSample):
             self.joint_state = sample
         elif isinstance(sample, SkeletonSample):
             self.skeletons = sample
@@ -148,9 +156,23 @@ class InputBuffer:
             stamps.append(self.skeletons.stamp_s)
         return max(stamps, default=-math.inf)
 
-    def cycle_inputs(self, t0_s: float) -> CycleInputs:
+    def newest_preview_status_s(self) -> float:
+        """The newest supervisor status stamp a scaling preview includes, queued or installed (-inf: none)."""
+        stamps = [s.status_stamp_s for _, s in self.pending[PREVIEW]]
+        if self.preview is not None:
+            stamps.append(self.preview.status_stamp_s)
+        return max(stamps, default=-math.inf)
+
+    def cycle_inputs(
+        self, t0_s: float, preview: bool = False, last_status_s: float | None = None
+    ) -> CycleInputs:
         """The cycle's inputs at t0 from the installed samples (NaN joints and no stamp when there is no
-        usable joint state; the conversion errors go to the core, which words the fault)."""
+        usable joint state; the conversion errors go to the core, which words the fault). ``preview``
+        (Approach 4): ``path_preview`` from the installed scaling preview if ``usable_preview`` accepts it at
+        t0 with the supervisor's last status stamped ``last_status_s``."""
+        path_preview, self.preview_problem = (
+            usable_preview(self.preview, t0_s, self.period_s, last_status_s) if preview else (None, "")
+        )
         js, sk, ref = self.joint_state, self.skeletons, self.reference
         nan7 = np.full(7, np.nan)
         usable_js = js is not None and not js.error
@@ -167,6 +189,8 @@ class InputBuffer:
             reference=None if ref is None else ref.window,
             skeleton_error="" if sk is None else sk.error,
             joint_state_error="" if js is None else js.error,
+            path_preview=path_preview,
+            path_preview_missing=bool(preview and path_preview is None and self.preview_problem),
         )
 
 
@@ -206,6 +230,23 @@ class LockstepParams:
 
 
 TAKE, WAIT, GIVE_UP = "take", "wait", "give up"
+
+
+def preview_wait(
+    last_status_s: float | None,
+    newest_status_s: float,
+    have_previews: bool,
+    waited_s: float,
+    timeout_s: float,
+) -> str:
+    """Sim time, lockstep, Approach 4: before its cycle the supervisor waits (wall clock, at most
+    ``timeout_s``) for a scaling preview that includes its last status (stamped ``last_status_s``). The
+    simulated robot published it at the tick it applied that status, before it stepped on (the lockstep), so
+    it is on its way; the cycle's decisions then do not depend on how fast it travels. ``TAKE`` the inputs as
+    they are (no status yet, no preview ever, or it came), ``WAIT`` or ``GIVE_UP``."""
+    if last_status_s is None or not have_previews or newest_status_s >= last_status_s - SAME_INSTANT_S:
+        return TAKE
+    return GIVE_UP if waited_s > timeout_s else WAIT
 
 
 @dataclass

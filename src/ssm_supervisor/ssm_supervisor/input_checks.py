@@ -37,7 +37,7 @@ class InputLimits:
     max_skeleton_people: int  # people per Skeletons message
     max_skeleton_keypoints: int  # keypoints (names, points, confidences) per Skeleton
     max_joint_state_joints: int  # names and values per JointState; joint names and values per reference point
-    max_reference_points: int  # points of one /panda/reference window
+    max_reference_points: int  # points of one /panda/reference window; samples of one /panda/scaling_preview
 
     def __post_init__(self) -> None:
         for name in self.__dataclass_fields__:
@@ -165,6 +165,30 @@ def reference_error(data: bytes, limits: InputLimits) -> str:
                 f"reference of {points} points takes {len(data) - cur.pos} bytes, more than "
                 f"{largest} bytes ({limits.max_joint_state_joints} joints per point)"
             )
+
+    return _checked(walk)
+
+
+_TRANSITION_SIZE = 10 * 8  # ssm_interfaces/AlphaTransition: 10 float64 (4 scalars, 6 coefficients)
+
+
+def scaling_preview_error(data: bytes, limits: InputLimits) -> str:
+    """Why a serialized ssm_interfaces/ScalingPreview must not be converted ("" if it may): more path
+    samples than ``max_reference_points`` (the robot sends a handful: the task's knots in the horizon), more
+    values than 7 per sample in q, dq_ds or d2q_ds2, or bytes too short for their lengths."""
+
+    def walk() -> None:
+        cur = _LengthWalker(data)
+        cur.skip_header()
+        cur.skip(1)  # running
+        cur.skip(8, 4)  # status_stamp: builtin_interfaces/Time
+        cur.skip(_TRANSITION_SIZE, 8)  # schedule
+        cur.skip(1)  # has_previous
+        cur.skip(_TRANSITION_SIZE, 8)  # previous
+        cur.skip(1)  # path_ends
+        cur.skip_sequence(limits.max_reference_points, "scaling preview samples", 8)
+        for field in ("q", "dq_ds", "d2q_ds2"):
+            cur.skip_sequence(7 * limits.max_reference_points, f"scaling preview {field} values", 8)
 
     return _checked(walk)
 

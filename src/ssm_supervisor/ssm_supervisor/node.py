@@ -1,6 +1,7 @@
 """The ``supervisor`` node: the 20 Hz supervisory controller on live topics (a thin shell over ``cycle``).
 
-Subscribes to ``/joint_states``, ``/panda/reference`` and ``/human/skeletons``; every cycle (timer on the
+Subscribes to ``/joint_states``, ``/panda/reference`` and ``/human/skeletons`` (and, for Approach 4,
+``/panda/scaling_preview``: ``path_preview_msg``); every cycle (timer on the
 node clock, so sim time works) installs the newest sample of each stamped before the cycle's t0 (the
 1 kHz joint states are polled, not spun: see ``PolledCallbackGroup``), runs
 ``ssm_supervisor.cycle.Supervisor.step`` and publishes ``/ssm/status`` (SafetyStatus), the stop trajectory
@@ -22,6 +23,7 @@ the reason is in SafetyStatus.reason).
 from __future__ import annotations
 
 import dataclasses
+import gc
 import math
 import os
 import sys
@@ -37,22 +39,24 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
-from ssm_interfaces.msg import SafetyStatus, Skeletons
+from ssm_interfaces.msg import SafetyStatus, ScalingPreview, Skeletons
 from std_msgs.msg import ColorRGBA, Float64
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import Marker, MarkerArray
 
 from fluency_logger import ros_time
-from fluency_logger.cdr import stamp_ns
+from fluency_logger.cdr import CdrError, stamp_ns
+from fluency_logger.cdr_arrays import TrajectoryEncoder, durations_ns
 from fluency_logger.node_main import run_node
 from fluency_logger.ros_time import stamp_to_s
-from ssm_supervisor import input_checks, topics
+from ssm_supervisor import input_checks, path_preview_msg, topics
 from ssm_supervisor.capsule_markers import capsule_cylinder
 from ssm_supervisor.capsules import SkeletonError, reorder_keypoints
 from ssm_supervisor.cycle import CycleResult, StepOutput, Supervisor, no_people
 from ssm_supervisor.input_buffer import (
     GIVE_UP,
     JOINT_STATES,
+    PREVIEW,
     REFERENCE,
     SKELETONS,
     TAKE,
@@ -62,6 +66,7 @@ from ssm_supervisor.input_buffer import (
     ReferenceSample,
     SkeletonLockstep,
     SkeletonSample,
+    preview_wait,
     usable_sample,  # noqa: F401  (re-exported: tests/test_supervisor_node.py)
 )
 from ssm_supervisor.input_checks import InputLimits
@@ -76,7 +81,7 @@ from ssm_supervisor.params import (
     read_params_section,
 )
 from ssm_supervisor.params_node import declare_parameters
-from ssm_supervisor.reference import ReferenceWindow, ReferenceWindowError
+from ssm_supervisor.reference import ReferenceWindow, ReferenceWindowError, window_from_cdr
 from ssm_supervisor.robot_model import JOINT_NAMES
 
 STOP_SAMPLE_PERIOD_S = 0.005  # stop trajectory points every 5 ms (exact reconstruction: quintic)
@@ -91,8 +96,14 @@ INPUT_LIMIT_PARAMETERS = (  # the largest input converted (input_checks.InputLim
     ("max_skeleton_keypoints", 32, "keypoint names, points, confidences per Skeleton; more: malformed"),
     # 32: the Panda's 7 joints (9 with the fingers) with room; also the values per reference point
     ("max_joint_state_joints", 32, "names and values per JointState and per reference point"),
-    # 256: the executor's 0.25 s window (51 points, panda_sim_bridge executor) even at 1 ms steps
-    ("max_reference_points", 256, "points per /panda/reference window; more: the window is ignored"),
+    # 256: the executor's 0.25 s window (51 points, panda_sim_bridge executor) even at 1 ms steps; the
+    # scaling preview sends the task's knots in its 10 s horizon (6 on Test A's 2.5 s segments)
+    (
+        "max_reference_points",
+        256,
+        "points per /panda/reference window and samples per /panda/scaling_preview;"
+        " more: the window or the preview is ignored",
+    ),
 )
 # Real time: SCHED_FIFO priority of the executor thread, which runs the cycle (issue 16, "stops on time
 # under load"): 19, one below the simulated robot's 1 kHz thread (cell.yaml sim realtime_priority 20) so the
@@ -101,6 +112,14 @@ REALTIME_PRIORITY_PARAMETER = (
     "realtime_priority",
     19,
     "real time: SCHED_FIFO priority of the cycle; 0 = none",
+)
+# /ssm/markers every this many cycles (issue 16): visualization only (Foxglove and RViz draw at display
+# rate; 10 Hz at the 20 Hz cycle is smooth), and building and publishing about 90 markers was a quarter of
+# the node's time in a sim-time cell. Every cycle that publishes a stop sends them too.
+MARKER_EVERY_PARAMETER = (
+    "marker_every_cycles",
+    2,
+    "cycles between two /ssm/markers (visualization; 1 = every cycle)",
 )
 # Zone colours by supervisor state (clear, stop, hold, fault), RGBA.
 _STATE_COLOURS = ((0.1, 0.8, 0.2, 0.15), (0.9, 0.1, 0.1, 0.25), (0.95, 0.7, 0.1, 0.2), (0.6, 0.0, 0.6, 0.3))
@@ -160,26 +179,16 @@ def reference_window(msg: JointTrajectory) -> ReferenceWindow:
     )
 
 
-def stop_trajectory_message(result: CycleResult, stamp_s: float) -> JointTrajectory:
-    """The stop as a JointTrajectory: stamp = start time t0 + t_r, points every 5 ms to rest at t_s."""
+def stop_trajectory_bytes(result: CycleResult, encoder: TrajectoryEncoder) -> bytes:
+    """The stop as a serialized JointTrajectory (``fluency_logger.cdr_arrays``: no Python message, a tenth
+    of the cost on the stop's path): stamp = its start t0 + t_r, points every 5 ms to rest at t_s with the
+    exact quintic's position, velocity and acceleration."""
     traj = result.stop_trajectory
-    msg = JointTrajectory()
-    msg.header.stamp = s_to_stamp(result.stop_start_s)
-    msg.header.frame_id = topics.BASE_FRAME
-    msg.joint_names = list(JOINT_NAMES)
     n = max(1, int(math.ceil(traj.stop_time_s / STOP_SAMPLE_PERIOD_S - 1e-9)))
     times = np.minimum(np.arange(n + 1) * STOP_SAMPLE_PERIOD_S, traj.stop_time_s)
     q, dq, ddq = traj.state(times)
-    msg.points = [
-        JointTrajectoryPoint(
-            positions=q[i].tolist(),
-            velocities=dq[i].tolist(),
-            accelerations=ddq[i].tolist(),
-            time_from_start=s_to_duration(float(times[i])),
-        )
-        for i in range(n + 1)
-    ]
-    return msg
+    sec, nanosec = ros_time.s_to_sec_nanosec(result.stop_start_s)
+    return encoder.encode(sec * ros_time.NS_PER_S + nanosec, durations_ns(times), q, dq, ddq)
 
 
 def header_stamp_s(data: bytes) -> float:
@@ -272,34 +281,41 @@ class SupervisorNode(Node):
         self._last_warn = {}
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         # Inputs keep their latest few samples; the cycle uses the newest one stamped before its t0. The 1 kHz
-        # joint states are polled (PolledCallbackGroup, taken serialized by the cycle); the reference and the
-        # skeletons are converted in their callbacks, off the cycle's critical path.
+        # joint states and the 100 Hz reference are polled (PolledCallbackGroup, taken serialized by the cycle,
+        # which converts only the sample it uses); the skeletons (and Approach 4's preview) are converted in
+        # their callbacks, off the cycle's critical path.
         latest = QoSProfile(depth=INPUT_QUEUE_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
-        self._js_sub = self.create_subscription(
-            JointState,
-            topics.JOINT_STATES,
-            lambda _: None,
-            latest,
-            callback_group=PolledCallbackGroup(),
-            raw=True,
-        )
+        self._polled_subs = {  # input name -> (topic, subscription, convert of the sample used)
+            name: (topic, self.create_subscription(msg_type, topic, lambda _: None, latest,
+                                                   callback_group=PolledCallbackGroup(), raw=True), convert)
+            for name, msg_type, topic, convert in (
+                (JOINT_STATES, JointState, topics.JOINT_STATES, self._joint_state_sample),
+                (REFERENCE, JointTrajectory, topics.REFERENCE, self._reference_sample),
+            )
+        }  # fmt: skip
         # Every input is taken serialized (raw) and checked (``input_checks``) before it is deserialized: a
         # message over the limits costs the callback a few length words, and an undecodable one is this
         # node's error on its own topic (a take that deserializes drops it silently in the DDS layer and
         # leaves its error text behind for the next unrelated rclpy error: the old "sample of
         # /joint_states dropped: ... Skeletons_").
         self._limits = input_limits(self)
+        self.scaling = self.params.approach == "speed_scaling"
         self._spun_subs = {  # input name (``input_buffer``) -> (topic, subscription, convert)
             name: (topic, self.create_subscription(msg_type, topic,
                                                    lambda m, n=name: self._spun_sample(n, m), latest, raw=True),
                    convert)
             for name, msg_type, topic, convert in (
-                (REFERENCE, JointTrajectory, topics.REFERENCE, self._reference_sample),
                 (SKELETONS, Skeletons, topics.SKELETONS, self._skeleton_sample),
+                # Approach 4 only: the executor's plan for the candidates (``path_preview_msg``)
+                (PREVIEW, ScalingPreview, topics.SCALING_PREVIEW, self._preview_sample),
             )
+            if name != PREVIEW or self.scaling
         }  # fmt: skip
+        self._last_status_t0: float | None = None  # t0 of the last status published (Approach 4's preview)
+        self._preview_gave_up_at = -math.inf  # newest preview status when the sim-time wait last gave up
         self.status_pub = self.create_publisher(SafetyStatus, topics.SAFETY_STATUS, reliable)
         self.stop_pub = self.create_publisher(JointTrajectory, topics.STOP_TRAJECTORY, reliable)
+        self._stop_encoder = TrajectoryEncoder(JOINT_NAMES, topics.BASE_FRAME)
         self.marker_pub = self.create_publisher(MarkerArray, topics.SSM_MARKERS, 10)
         latched = QoSProfile(
             depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
@@ -314,8 +330,18 @@ class SupervisorNode(Node):
             (lambda: self.get_clock().now().nanoseconds * 1e-9) if sim_time else time.perf_counter
         )
         self._lockstep = SkeletonLockstep(lockstep_parameters(self)) if sim_time else None
+        self._marker_every = self._declare_marker_every()
+        self._cycles = 0
         if not sim_time:
             self._set_realtime_priority()
+        gc.freeze()  # what exists now is never collected: shorter collector pauses inside the cycles
+
+    def _declare_marker_every(self) -> int:
+        name, default, text = MARKER_EVERY_PARAMETER
+        every = self.declare_parameter(name, default, ParameterDescriptor(description=text)).value
+        if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+            raise ParameterError(f"{name}: expected an integer >= 1, got {every!r}")
+        return every
 
     def _set_realtime_priority(self) -> None:
         """SCHED_FIFO for this thread (the executor's, which runs the cycle) where the OS allows it; a log
@@ -354,13 +380,20 @@ class SupervisorNode(Node):
 
     def _reference_sample(self, data: bytes) -> ReferenceSample:
         try:
-            return ReferenceSample(
-                reference_window(
-                    _checked_message(data, JointTrajectory, input_checks.reference_error, self._limits)
-                )
-            )
+            return ReferenceSample(self._reference_window(data))
         except Exception as exc:
             return ReferenceSample(None, f"reference window ignored: {exc}")
+
+    def _reference_window(self, data: bytes) -> ReferenceWindow:
+        """The checked window: read in one numpy pass (``reference.window_from_cdr``: the executor's layout,
+        a tenth of the cost of deserializing), or deserialized when its layout is another (efforts, ...)."""
+        reason = input_checks.reference_error(data, self._limits)
+        if reason:
+            raise ValueError(reason)
+        try:
+            return window_from_cdr(data, JOINT_NAMES)
+        except CdrError:
+            return reference_window(_checked_message(data, JointTrajectory, lambda *_: "", self._limits))
 
     def _skeleton_sample(self, data: bytes) -> SkeletonSample:
         stamp = header_stamp_s(data)
@@ -372,6 +405,21 @@ class SupervisorNode(Node):
             return SkeletonSample(stamp, *skeleton_arrays(msg))
         except (SkeletonError, ValueError, TypeError) as exc:
             return SkeletonSample(stamp, error=str(exc))
+
+    def _preview_sample(self, data: bytes) -> path_preview_msg.PreviewSample:
+        stamp = header_stamp_s(data)
+        try:
+            m = _checked_message(data, ScalingPreview, input_checks.scaling_preview_error, self._limits)
+
+            def fields(t):
+                return (t.t_start_s, t.s_start_s, t.coeffs, t.duration_s, t.target)
+
+            return path_preview_msg.preview_sample(
+                stamp, bool(m.running), stamp_to_s(m.status_stamp), fields(m.schedule),
+                fields(m.previous) if m.has_previous else None, m.s, m.q, m.dq_ds, m.d2q_ds2, bool(m.path_ends),
+            )  # fmt: skip
+        except Exception as exc:  # a bad message: no preview (Approach 4 decides as Approach 1), with why
+            return path_preview_msg.PreviewSample(stamp, error=f"scaling preview ignored: {exc}")
 
     def _spun_sample(self, name: str, data: bytes) -> None:
         """Executor callback of the reference and the skeletons (serialized): convert now, keep for the
@@ -387,32 +435,36 @@ class SupervisorNode(Node):
     # ----- the cycle ----------------------------------------------------------------------------------
     def _take_newest_inputs(self, t0_s: float) -> None:
         """Install, for each input, the newest sample stamped before t0 (``InputBuffer.select``); one
-        stamped at t0 or later waits for the next cycle. The joint states are taken here (serialized; only
-        the one used is converted); the others were converted by their callbacks, or are taken here if they
-        arrived after the executor's last pass (it runs a ready timer before ready subscriptions).
+        stamped at t0 or later waits for the next cycle. The joint states and the reference are taken here
+        (serialized; only the one used is converted); the others were converted by their callbacks, or are
+        taken here if they arrived after the executor's last pass (it runs a ready timer before ready
+        subscriptions).
 
         In real time every sample is stamped before t0 (it was captured before it was sent). A sample that
         cannot be taken or converted is dropped with a warning: its input then ages into a fault."""
         try:
-            self.inputs.extend(JOINT_STATES, ((header_stamp_s(d), d) for d in _take_raw(self._js_sub)))
+            for name, (_, sub, _) in self._polled_subs.items():
+                self.inputs.extend(name, ((header_stamp_s(d), d) for d in _take_raw(sub)))
             # what arrived for the spun inputs but the executor has not run yet (it runs a ready timer first)
             for name in self._spun_subs:
                 self._take_queued(name)
             if self._lockstep is not None:
                 self._await_lockstep_skeleton(t0_s)
+                if self.scaling:
+                    self._await_lockstep_preview()
         except Exception as exc:
             if self.context.ok():
                 self._warn("take inputs", f"inputs not taken: {exc}")
         for name, sample in self.inputs.select(t0_s).items():
             try:
-                if name == JOINT_STATES:  # polled: only the sample used is checked and converted
-                    sample = self._joint_state_sample(sample)
+                if name in self._polled_subs:  # polled: only the sample used is checked and converted
+                    sample = self._polled_subs[name][2](sample)
                 self.inputs.install(sample)
                 if name == REFERENCE and sample.error:
                     self._warn("reference", sample.error)
             except Exception as exc:
                 if self.context.ok():
-                    topic = topics.JOINT_STATES if name == JOINT_STATES else self._spun_subs[name][0]
+                    topic = (self._polled_subs.get(name) or self._spun_subs[name])[0]
                     self._warn(f"use {topic}", f"sample of {topic} dropped: {exc}")
 
     def _take_queued(self, name: str) -> None:
@@ -444,24 +496,60 @@ class SupervisorNode(Node):
             time.sleep(LOCKSTEP_POLL_S)
             self._take_queued(SKELETONS)
 
+    def _await_lockstep_preview(self) -> None:
+        """Sim time, lockstep, Approach 4: poll for the scaling preview that includes the last status
+        (``input_buffer.preview_wait``; wall clock, at most lockstep_timeout_s). After a wait that gave up, no
+        more waits until a preview with a newer status comes (a robot that stopped publishing must not slow
+        every cycle down)."""
+        if self.inputs.newest_preview_status_s() <= self._preview_gave_up_at:
+            return
+        start = time.monotonic()
+        while True:
+            decision = preview_wait(
+                self._last_status_t0,
+                self.inputs.newest_preview_status_s(),
+                self.inputs.preview is not None or bool(self.inputs.pending[PREVIEW]),
+                time.monotonic() - start,
+                self._lockstep.params.timeout_s,
+            )
+            if decision == TAKE:
+                return
+            if decision == GIVE_UP:
+                self._preview_gave_up_at = self.inputs.newest_preview_status_s()
+                self._warn("lockstep preview", "lockstep: no scaling preview with the last status")
+                return
+            time.sleep(LOCKSTEP_POLL_S)
+            self._take_queued(PREVIEW)
+
+    def _cycle_inputs(self, t0_s: float):
+        """The cycle's inputs (``InputBuffer.cycle_inputs``); for Approach 4 with the scaling preview, or
+        None with a warning saying why (stale, missing, malformed: Approach 4 decides as Approach 1)."""
+        inputs = self.inputs.cycle_inputs(t0_s, preview=self.scaling, last_status_s=self._last_status_t0)
+        if self.inputs.preview_problem:
+            self._warn("preview", self.inputs.preview_problem)
+        return inputs
+
     def _on_cycle(self) -> None:
         wall_start = time.perf_counter()
         try:
             t0 = self.get_clock().now().nanoseconds * 1e-9
             self._take_newest_inputs(t0)
-            out = self.supervisor.step(self.inputs.cycle_inputs(t0), clock=self._budget_clock)
+            out = self.supervisor.step(self._cycle_inputs(t0), clock=self._budget_clock)
             reaction_ms = float("nan")
             if out.stop_requested and out.result.stop_trajectory is not None:
-                self.stop_pub.publish(stop_trajectory_message(out.result, t0))
+                self.stop_pub.publish(stop_trajectory_bytes(out.result, self._stop_encoder))
                 if self.inputs.skeleton_stamp_s is not None:
                     reaction_ms = (
                         self.get_clock().now().nanoseconds * 1e-9 - self.inputs.skeleton_stamp_s
                     ) * 1e3
             cycle_ms = (time.perf_counter() - wall_start) * 1e3
             self.status_pub.publish(self._status(out, t0, reaction_ms, cycle_ms))
+            self._last_status_t0 = t0
             if self.params.approach == "speed_scaling":  # every cycle (20 Hz); Approaches 1-3 send none
                 self.override_pub.publish(Float64(data=float(out.speed_override)))
-            self.marker_pub.publish(self._markers(out, t0))
+            if self._cycles % self._marker_every == 0 or out.stop_requested:
+                self.marker_pub.publish(self._markers(out, t0))
+            self._cycles += 1
             if self.inputs.joint_state_error:
                 self._warn("joint_state", f"malformed joint state: {self.inputs.joint_state_error}")
             if out.state_name == "fault":
@@ -587,8 +675,10 @@ The 20 Hz SSM supervisory controller (ssm_supervisor). Every parameter below is 
 parameter file the packaged {packaged} gives them all (Approach 1), a parameter file given must hold every
 one (the files of ssm_bringup/config: optimal.yaml, linear_search.yaml, static.yaml, speed_scaling.yaml).
 Sim time only: lockstep_skeleton_lag_s (default 0.0 = off), lockstep_timeout_s (1.0 s).
+Real time only: realtime_priority (SCHED_FIFO of the cycle, default 19; 0 = none). Both:
+marker_every_cycles (/ssm/markers every this many cycles and with every stop, default 2).
 
-topics: subscribes {js}, {ref}, {sk}; publishes {st}, {stop}, {mk}
+topics: subscribes {js}, {ref}, {sk} (speed_scaling: also {pv}); publishes {st}, {stop}, {mk}
 
 parameters:
 {params}
@@ -621,6 +711,7 @@ def main(argv: list[str] | None = None) -> int:
                 js=topics.JOINT_STATES,
                 ref=topics.REFERENCE,
                 sk=topics.SKELETONS,
+                pv=topics.SCALING_PREVIEW,
                 st=topics.SAFETY_STATUS,
                 stop=topics.STOP_TRAJECTORY,
                 mk=topics.SSM_MARKERS,

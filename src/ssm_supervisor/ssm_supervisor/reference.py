@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fluency_logger.cdr_arrays import decode_trajectory
 from ssm_supervisor.quintic import quintic_coefficients
 
 TIME_TOLERANCE_S = 1e-9  # a time this close outside the window counts as its end point
@@ -97,3 +98,15 @@ class ReferenceWindow:
         )
         q, dq, ddq = basis @ c  # (3, n_joints): position and its first two derivatives
         return q, dq, ddq
+
+
+def window_from_cdr(data: bytes, joint_names) -> ReferenceWindow:
+    """The window of a serialized /panda/reference (``fluency_logger.cdr_arrays.decode_trajectory``): times =
+    header stamp + time_from_start, in that order of floating-point additions (the same floats as the
+    node's ``reference_window`` of the deserialized message). ``CdrError`` if the layout is not the fast one
+    (the caller deserializes), ReferenceWindowError for other joints than ``joint_names``."""
+    (sec, nanosec), names, d, q, dq, ddq = decode_trajectory(data)
+    if names != list(joint_names):
+        raise ReferenceWindowError(f"reference joint names {names} are not {list(joint_names)}")
+    t0 = sec + nanosec * 1e-9
+    return ReferenceWindow(t0 + d[:, 0].astype(float) + d[:, 1] * 1e-9, q, dq, ddq)

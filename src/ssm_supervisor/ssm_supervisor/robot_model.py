@@ -19,7 +19,9 @@ Friction (``friction=``), added to the rigid-body torque of RNEA (paper eq. 3):
 - ``"gaz"``: tau_f = phi1 / (1 + exp(-phi2 (dq + phi3))) - phi1 / (1 + exp(-phi2 phi3)) (Gaz et al. 2019).
 
 Capsule end points are extra Pinocchio operational frames, so one forward-kinematics pass gives both their
-positions and their linear velocities (frame velocity in LOCAL_WORLD_ALIGNED, i.e. J(q) dq).
+positions and their linear velocities (frame velocity in LOCAL_WORLD_ALIGNED, i.e. J(q) dq). The joint
+placements and velocities are read through numpy views of Pinocchio's own buffers (``_pinocchio_views``: one
+copy per pass instead of two accessor calls per joint, the same values), where their layout allows it.
 """
 
 from __future__ import annotations
@@ -149,6 +151,45 @@ def _check_batch(name: str, x, n: int = 7) -> np.ndarray:
     return arr
 
 
+def _address(a: np.ndarray) -> int:
+    return a.__array_interface__["data"][0]
+
+
+def _pinocchio_views(data: pin.Data) -> tuple[np.ndarray, np.ndarray] | None:
+    """Read-only views of all joint placements ``data.oMi`` (N, 12: the rotation column by column, then the
+    translation) and spatial velocities ``data.v`` (N, 6: linear, angular) in Pinocchio's own buffers, or
+    None when the buffers are not laid out so (then ``PandaModel`` reads joint by joint). One copy of each
+    after a forward-kinematics pass replaces 2 J accessor calls (Python objects, ~1.5 us each)."""
+    n = len(data.oMi)
+    rot = [data.oMi[j].rotation for j in range(n)]
+    trans = [data.oMi[j].translation for j in range(n)]
+    vel = [data.v[j].vector for j in range(n)]
+    base, step = _address(rot[0]), _address(rot[min(1, n - 1)]) - _address(rot[0])
+    v_base, v_step = _address(vel[0]), _address(vel[min(1, n - 1)]) - _address(vel[0])
+    laid_out = n > 1 and step >= 96 and v_step >= 48
+    for j in range(n):
+        laid_out = laid_out and (rot[j].strides, trans[j].strides, vel[j].strides) == ((8, 24), (8,), (8,))
+        laid_out = laid_out and _address(rot[j]) == base + j * step
+        laid_out = laid_out and _address(trans[j]) == base + j * step + 72
+        laid_out = laid_out and _address(vel[j]) == v_base + j * v_step
+    if not laid_out:
+        return None
+    strided = np.lib.stride_tricks.as_strided
+    placements = strided(rot[0], shape=(n, 12), strides=(step, 8), writeable=False)
+    velocities = strided(vel[0], shape=(n, 6), strides=(v_step, 8), writeable=False)
+    return placements, velocities
+
+
+def _homogeneous(T: np.ndarray) -> np.ndarray:
+    """Homogeneous transforms (..., 4, 4) of placements (..., 12) as ``_pinocchio_views`` lays them out:
+    the values of Pinocchio's ``SE3.homogeneous`` (bit for bit: copies, and exact 0 and 1)."""
+    H = np.zeros(T.shape[:-1] + (4, 4))
+    H[..., :3, :3] = T[..., :9].reshape(T.shape[:-1] + (3, 3)).swapaxes(-1, -2)
+    H[..., :3, 3] = T[..., 9:]
+    H[..., 3, 3] = 1.0
+    return H
+
+
 class PandaModel:
     """Kinematics and dynamics of the 7-joint Panda (see the module docstring for the options).
 
@@ -242,32 +283,58 @@ class PandaModel:
         Q, dQ = _check_batch("Q", Q), _check_batch("dQ", dQ)
         if Q.shape != dQ.shape:
             raise RobotModelError(f"batch shapes differ: {Q.shape}, {dQ.shape}")
-        H, V = [], []
+        views = self._joint_views()
+        if views is None:
+            H, V = [], []
+            for i in range(Q.shape[0]):
+                pin.forwardKinematics(self.model, self.data, Q[i], dQ[i])
+                h, v = self._joint_states(True)
+                H.append(h)
+                V.append(v)
+            return self._end_points_from(np.array(H), np.array(V))[1]
+        placements, velocities = views
+        T = np.empty((Q.shape[0],) + placements.shape)
+        V = np.empty((Q.shape[0],) + velocities.shape)
         for i in range(Q.shape[0]):
             pin.forwardKinematics(self.model, self.data, Q[i], dQ[i])
-            h, v = self._joint_states(True)
-            H.append(h)
-            V.append(v)
-        return self._end_points_from(np.array(H), np.array(V))[1]
+            T[i] = placements  # copies: Pinocchio reuses its buffers
+            V[i] = velocities
+        joints = self._cap_joints
+        return self._end_points_from(_homogeneous(T[:, joints]), V[:, joints], with_points=False)[1]
 
     def _joint_states(self, with_velocity: bool):
         """Placements (J, 4, 4) and spatial velocities (J, 6) of the joints carrying capsule end points."""
-        data, joints = self.data, self._cap_joints
+        data, joints, views = self.data, self._cap_joints, self._joint_views()
+        if views is not None:  # the same values, copied from the views (``_joint_views``)
+            return _homogeneous(views[0][joints]), (views[1][joints] if with_velocity else None)
         H = np.array([data.oMi[j].homogeneous for j in joints])  # copies: Pinocchio reuses its buffers
         return H, (np.array([data.v[j].vector for j in joints]) if with_velocity else None)
+
+    def _joint_views(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """``_pinocchio_views`` of ``self.data``, made once per Data buffer (again after a copy or a new
+        Data: the key is the buffer's address)."""
+        key = _address(self.data.oMi[0].rotation)
+        if self.__dict__.get("_views_key") != key:
+            self._views, self._views_key = _pinocchio_views(self.data), key
+        return self._views
+
+    def __getstate__(self) -> dict:
+        """The state without the views of ``_joint_views`` (a copy reads its own Data)."""
+        return {k: v for k, v in self.__dict__.items() if k not in ("_views", "_views_key")}
 
     def _end_points(self, with_velocity: bool) -> tuple[np.ndarray, np.ndarray | None]:
         """Positions (and velocities) of the capsule end points from the current forward kinematics."""
         H, V = self._joint_states(with_velocity)
         return self._end_points_from(H, V)
 
-    def _end_points_from(self, H: np.ndarray, V: np.ndarray | None):
-        """End points p = R_j r + p_j and velocities R_j (v_j + w_j x r) from joint data (..., J, ...)."""
+    def _end_points_from(self, H: np.ndarray, V: np.ndarray | None, with_points: bool = True):
+        """End points p = R_j r + p_j and velocities R_j (v_j + w_j x r) from joint data (..., J, ...);
+        without ``with_points`` the points are None (the velocities do not need them)."""
         idx, r = self._cap_joint_index, self._cap_offsets
         H = H[..., idx, :, :]
         R = H[..., :3, :3]
         shape = H.shape[:-3] + self._capsule_frame_ids.shape + (3,)
-        points = ((R @ r[:, :, None])[..., 0] + H[..., :3, 3]).reshape(shape)
+        points = ((R @ r[:, :, None])[..., 0] + H[..., :3, 3]).reshape(shape) if with_points else None
         if V is None:
             return points, None
         V = V[..., idx, :]  # linear, angular in the joint frame

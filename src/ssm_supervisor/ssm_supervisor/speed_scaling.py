@@ -30,7 +30,10 @@ slower robot, never an unchecked one; every alpha commanded is one whose checks 
 early after ``SEARCH_BUDGET_SHARE`` of the cycle budget on the wall clock (never with a driven clock).
 
 When the task is not running (stopping, stopped, resuming: no preview), the cycle is Approach 1's on the
-executor's reference, and the override is alpha_max (the resume ramp ends at the nominal rate).
+executor's reference, and the override is alpha_max (the resume ramp ends at the nominal rate). When the
+preview is missing, stale or invalid while the task may run (the live cell: ``path_preview_missing``), the
+cycle is Approach 1's on the executor's reference too, but a passing check holds the last override: that
+reference is the motion at that rate, and raising it would command a motion no check saw.
 
 Cost per cycle. A check is ``cycle.supervise`` on the candidate's reference, but most of a cycle does not
 depend on alpha: the input checks, the human capsules and their tracking, the prediction at t0 + t_r and this
@@ -42,6 +45,14 @@ reference samples (``CandidateWindow``), the state at t0 + L (or L + D_b), the l
 solve of t_s' from that state, the stop kinematics of S_s, the zones, the human allowances and the pair
 check. Each candidate's result is bit for bit the one of a whole ``cycle.supervise`` (``reuse=False`` runs
 those, as before; ``test_speed_scaling`` compares both on an in-process run), so the decisions are the same.
+What a candidate computes is shared where it is the same (issue 14): the sample times of its window and the
+powers of their spacing once per cycle (``SampleGrid``); the (a) check of a schedule whose (b) check sampled
+it already (alpha_min: (b) keeps the schedule) takes the first samples of that window (``prefix``); the
+window is evaluated at the 10 times the cycle reads in one batch (``CandidateWindow.prepare``), with the
+Hermite coefficients of those segments only; the lead motion's kinematics are computed with the stop's
+(``zones.stop_and_lead_kinematics``, one batch); the rate is read with Python floats at one time and with one
+stacked Horner pass over the window (``time_scaling``). Every shortcut performs the same floating-point
+operations (tests compare them bit for bit).
 """
 
 from __future__ import annotations
@@ -57,8 +68,9 @@ from ssm_supervisor.cycle import _crash_result, _Cycle, supervise
 from ssm_supervisor.faults import FaultCode
 from ssm_supervisor.params import SupervisorParams
 from ssm_supervisor.person_tracking import PeopleTracks
-from ssm_supervisor.reference import ReferenceWindow
+from ssm_supervisor.reference import TIME_TOLERANCE_S, ReferenceWindow
 from ssm_supervisor.time_scaling import AlphaTransition, retarget
+from ssm_supervisor.zones import gauss_legendre
 
 REFERENCE_STEP_S = 0.005  # samples of a candidate's reference, as the executor's window (5 ms)
 # The bisection stops after this share of timing.cycle_budget_s (the rest of the cycle and its publishing get
@@ -69,24 +81,52 @@ SEARCH_BUDGET_SHARE = 0.5
 @dataclass(frozen=True)
 class PathPreview:
     """What the executor plans (in-process: ``RobotSim.scaling_preview`` and the task): ``schedule`` its rate
-    from at most t0 on, ``path(s) -> (q, dq/ds, d2q/ds2)`` each (n, 7), the nominal path at nominal times s."""
+    from at most t0 on, ``path(s) -> (q, dq/ds, d2q/ds2)`` each (n, 7), the nominal path at nominal times s
+    (row by row: a row does not depend on the others, which ``CandidateWindow.prefix`` relies on)."""
 
     schedule: AlphaTransition
     path: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
 
+def reference_samples(horizon_s: float) -> int:
+    """Samples of a candidate's reference over [t0, t0 + horizon] (every 5 ms, both ends)."""
+    return int(np.ceil(horizon_s / REFERENCE_STEP_S)) + 1
+
+
+class SampleGrid:
+    """The sample times t0 + 5 ms k of a cycle's candidate windows, as floats too, and the powers of their
+    segment durations (``_segment_powers``): the same for every candidate of the cycle, those of a shorter
+    window being the first ones (every step is elementwise), so computed once, for the longest window."""
+
+    def __init__(self, t0_s: float):
+        self.t0_s = t0_s
+        self._n = 0
+
+    def first(self, n: int) -> tuple[np.ndarray, list[float], tuple[np.ndarray, ...]]:
+        """(times (n,), the times as floats, the powers of the n - 1 segment durations)."""
+        if n > self._n:
+            times = self.t0_s + REFERENCE_STEP_S * np.arange(n)
+            listed = times.tolist()  # T: float(times[i+1] - times[i]), as ``CandidateWindow``
+            T = [t1 - t0 for t0, t1 in zip(listed[:-1], listed[1:], strict=True)]
+            self._times, self._listed, self._powers, self._n = times, listed, _segment_powers(T), n
+        return self._times[:n], self._listed[:n], tuple(x[: n - 1] for x in self._powers)
+
+
 def candidate_reference(
-    preview: PathPreview, schedule: AlphaTransition, t0_s: float, horizon_s: float
+    preview: PathPreview,
+    schedule: AlphaTransition,
+    t0_s: float,
+    horizon_s: float,
+    grid: SampleGrid | None = None,
 ) -> ReferenceWindow:
     """The executor's reference at the rate ``schedule``: samples every 5 ms over [t0, t0 + horizon] of
-    q = q_n(s), dq = q_n' alpha, ddq = q_n'' alpha^2 + q_n' alpha_dot."""
-    n = int(np.ceil(horizon_s / REFERENCE_STEP_S)) + 1
-    times = t0_s + REFERENCE_STEP_S * np.arange(n)
-    s = schedule.path_time(times)
-    a, ad, _ = schedule.state(times)
+    q = q_n(s), dq = q_n' alpha, ddq = q_n'' alpha^2 + q_n' alpha_dot (``grid``: the cycle's, from t0)."""
+    grid = grid if grid is not None and grid.t0_s == t0_s else SampleGrid(t0_s)
+    times, listed, powers = grid.first(reference_samples(horizon_s))
+    s, a, ad = schedule.path_time_and_rate(times)
     q, q1, q2 = preview.path(s)
     a, ad = np.asarray(a)[:, None], np.asarray(ad)[:, None]
-    return CandidateWindow(times, q, q1 * a, q2 * a * a + q1 * ad)
+    return CandidateWindow.on_grid(times, listed, powers, q, q1 * a, q2 * a * a + q1 * ad)
 
 
 _POWERS = np.arange(6)
@@ -96,26 +136,72 @@ _K2 = np.array([2.0, 6.0, 12.0, 20.0])
 
 class CandidateWindow(ReferenceWindow):
     """A candidate's reference window: ``state_at`` gives exactly (bit for bit) ``ReferenceWindow.state_at``,
-    cheaper: the quintic Hermite coefficients of all segments in one vectorised pass (the same floating-point
-    operations as ``quintic.quintic_coefficients``, segment by segment), the segment found by bisection on a
-    list. A candidate evaluates its window at 9 times (the state at t0 + L and 8 lead-motion nodes)."""
+    cheaper: the quintic Hermite coefficients of the segments it needs in one vectorised pass (the same
+    floating-point operations as ``quintic.quintic_coefficients``, segment by segment), the segment found by
+    bisection on a list. A candidate evaluates its window at 10 times (t0 + t_r, the state at t0 + L and 8
+    lead-motion nodes), all at once (``prepare``)."""
 
     def __post_init__(self):
         super().__post_init__()
         times = self.times_s.tolist()
         T = [t1 - t0 for t0, t1 in zip(times[:-1], times[1:], strict=True)]  # float(times[i+1] - times[i])
-        c = _hermite_coefficients(
-            T, self.q[:-1], self.dq[:-1], self.ddq[:-1], self.q[1:], self.dq[1:], self.ddq[1:]
-        )
+        self._set_segments(times, _segment_powers(T))
+
+    @classmethod
+    def on_grid(cls, times, listed, powers, q, dq, ddq) -> CandidateWindow:
+        """``CandidateWindow(times, q, dq, ddq)`` with the times as floats and the powers of the segment
+        durations given (``SampleGrid.first``)."""
+        window = object.__new__(cls)
+        for name, value in (("times_s", times), ("q", q), ("dq", dq), ("ddq", ddq)):
+            object.__setattr__(window, name, value)
+        ReferenceWindow.__post_init__(window)  # the checks, read-only copies
+        window._set_segments(listed, powers)
+        return window
+
+    def _set_segments(self, times: list[float], powers: tuple[np.ndarray, ...]) -> None:
         object.__setattr__(self, "_times", times)
-        object.__setattr__(self, "_coeffs", c)
+        object.__setattr__(self, "_powers", powers)
+
+    def _coefficients_of(self, segments: list[int]) -> np.ndarray:
+        """(m, 6, n): the coefficients of the ``segments``, those a pass over all segments gives them (every
+        step is elementwise, segment by segment)."""
+        i = np.array(segments)
+        j, q, dq, ddq = i + 1, self.q, self.dq, self.ddq
+        return _coefficients(tuple(p[i] for p in self._powers), q[i], dq[i], ddq[i], q[j], dq[j], ddq[j])
 
     def state_at(self, t_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         t = float(t_s)
+        prepared = self.__dict__.get("_prepared")
+        if prepared and t in prepared:
+            return prepared.pop(t)
         if not (np.isfinite(t) and self.covers(t)):
             return super().state_at(t_s)  # raises ReferenceWindowError
         t, i = _segment(self._times, t)
-        return _hermite_state(self._coeffs[i], t - self._times[i])
+        return _hermite_state(self._coefficients_of([i])[0], t - self._times[i])
+
+    def prepare(self, times) -> None:
+        """``state_at`` at ``times`` (those in the window) computed at once, each returned by the next call
+        at that time: the same per-time steps, and one batched product ``basis @ c`` for all (numpy's matmul
+        runs the same BLAS product per stacked pair: bit for bit the values of single calls)."""
+        lo, hi = self._times[0] - TIME_TOLERANCE_S, self._times[-1] + TIME_TOLERANCE_S  # ``covers``
+        keys = [t for t in (float(x) for x in times) if lo <= t <= hi]  # (not NaN or inf)
+        if not keys:
+            return
+        segments = [_segment(self._times, t) for t in keys]
+        basis = _hermite_bases([t - self._times[i] for t, i in segments])
+        states = basis @ self._coefficients_of([i for _, i in segments])  # (m, 3, n)
+        prepared = {t: (x[0], x[1], x[2]) for t, x in zip(keys, states, strict=True)}
+        object.__setattr__(self, "_prepared", prepared)
+
+    def prefix(self, n: int) -> CandidateWindow:
+        """The window of the first ``n`` samples (2 <= n <= all), without computing anything again: its
+        samples and segment coefficients are slices of these (what a window of n samples computes: every
+        step is elementwise)."""
+        window = object.__new__(CandidateWindow)
+        for name in ("times_s", "q", "dq", "ddq"):
+            object.__setattr__(window, name, getattr(self, name)[:n])
+        window._set_segments(self._times[:n], tuple(p[: n - 1] for p in self._powers))
+        return window
 
 
 def _segment(times: list[float], t: float) -> tuple[float, int]:
@@ -127,10 +213,21 @@ def _segment(times: list[float], t: float) -> tuple[float, int]:
 def _hermite_coefficients(T, q0, dq0, ddq0, q1, dq1, ddq1) -> np.ndarray:
     """``quintic.quintic_coefficients`` of segments of durations ``T`` (list) at once, (len(T), 6, n): the same
     floating-point operations, segment by segment (the powers of T as Python floats, as there)."""
+    return _coefficients(_segment_powers(T), q0, dq0, ddq0, q1, dq1, ddq1)
+
+
+def _segment_powers(T: list[float]) -> tuple[np.ndarray, ...]:
+    """T, T^2, 2 T^3, 2 T^4, 2 T^5 (each (len(T), 1)) of ``quintic.quintic_coefficients``, as Python floats."""
     T1, T2 = np.array(T)[:, None], np.array([t**2 for t in T])[:, None]
     D3, D4, D5 = (np.array([2.0 * t**k for t in T])[:, None] for k in (3, 4, 5))
+    return T1, T2, D3, D4, D5
+
+
+def _coefficients(powers, q0, dq0, ddq0, q1, dq1, ddq1) -> np.ndarray:
+    """``_hermite_coefficients`` from the powers of the durations (``_segment_powers``)."""
+    T1, T2, D3, D4, D5 = powers
     h = q1 - q0
-    c = np.empty((len(T), 6) + h.shape[1:])
+    c = np.empty((h.shape[0], 6) + h.shape[1:])
     c[:, 0] = q0
     c[:, 1] = dq0
     c[:, 2] = 0.5 * ddq0
@@ -140,14 +237,30 @@ def _hermite_coefficients(T, q0, dq0, ddq0, q1, dq1, ddq1) -> np.ndarray:
     return c
 
 
-def _hermite_state(c: np.ndarray, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(q, dq, ddq) of the segment polynomial ``c`` (6, n) at ``tau``, as ``ReferenceWindow.state_at``."""
+def _hermite_basis(tau: float) -> np.ndarray:
+    """(3, 6): the powers 1, tau, ..., tau^5 and their first two derivatives, as ``ReferenceWindow.state_at``."""
     p = tau**_POWERS  # 1, tau, ..., tau^5
     basis = np.zeros((3, 6))
     basis[0] = p
     basis[1, 1:] = _K1 * p[:5]
     basis[2, 2:] = _K2 * p[:4]
-    q, dq, ddq = basis @ c
+    return basis
+
+
+def _hermite_bases(taus: list[float]) -> np.ndarray:
+    """(m, 3, 6): ``_hermite_basis`` of each tau (bit for bit: the powers by the same expression, tau by tau,
+    numpy's power differing from Python's float power in the last bit; the same products)."""
+    p = np.array([tau**_POWERS for tau in taus])
+    basis = np.zeros((len(taus), 3, 6))
+    basis[:, 0] = p
+    basis[:, 1, 1:] = _K1 * p[:, :5]
+    basis[:, 2, 2:] = _K2 * p[:, :4]
+    return basis
+
+
+def _hermite_state(c: np.ndarray, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(q, dq, ddq) of the segment polynomial ``c`` (6, n) at ``tau``, as ``ReferenceWindow.state_at``."""
+    q, dq, ddq = _hermite_basis(tau) @ c
     return q, dq, ddq
 
 
@@ -164,8 +277,11 @@ class _LongerLead(SupervisorParams):
 
 def with_extra_lead(params: SupervisorParams, extra_lead_s: float) -> SupervisorParams:
     """``params`` whose ``lead_time_s`` is longer by ``extra_lead_s`` (everything else unchanged)."""
-    values = {f.name: getattr(params, f.name) for f in fields(SupervisorParams)}
-    return _LongerLead(**values, extra_lead_s=float(extra_lead_s))
+    longer = object.__new__(_LongerLead)  # the fields as they are (``_LongerLead(**fields, extra)``)
+    for f in fields(SupervisorParams):
+        object.__setattr__(longer, f.name, getattr(params, f.name))
+    object.__setattr__(longer, "extra_lead_s", float(extra_lead_s))
+    return longer
 
 
 class _CachedStrategy:
@@ -210,7 +326,7 @@ def _memo_key(cycle: _Cycle, name: str, args) -> tuple:
         times = np.asarray(ref.times_s)
         if not ref.covers(t):
             return (ref.start_s, ref.end_s)
-        i = int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, times.shape[0] - 2))
+        i = min(max(int(np.searchsorted(times, t, side="right")) - 1, 0), times.shape[0] - 2)
         return (
             ref.start_s,
             *_arrays_key((times[i : i + 2], ref.q[i : i + 2], ref.dq[i : i + 2], ref.ddq[i : i + 2])),
@@ -315,7 +431,7 @@ class SpeedScaler:
         p, sp = self.params, self.params.speed_scaling
         start = clock()
         self._clock, self._start = clock, start
-        base = replace(p, approach="optimal")
+        base = self._base()
         cached = _CachedStrategy(strategy)
         self.checks = 0
 
@@ -327,7 +443,7 @@ class SpeedScaler:
 
         if getattr(inputs, "path_preview", None) is None:
             result = run(None, base)
-            alpha = sp.alpha_max if result.decision == DECISION_CLEAR else sp.alpha_min
+            alpha = self._without_preview(inputs) if result.decision == DECISION_CLEAR else sp.alpha_min
             self.passing_since_s = None
         else:
             try:
@@ -360,6 +476,23 @@ class SpeedScaler:
             cycle_time_s=elapsed,
             speed_override=float(alpha),
         )
+
+    def _base(self) -> SupervisorParams:
+        """The parameters with approach "optimal" (the checks' own), made once per ``params``."""
+        if self.__dict__.get("_base_of") is not self.params:
+            self._base_params, self._base_of = replace(self.params, approach="optimal"), self.params
+        return self._base_params
+
+    def _without_preview(self, inputs) -> float:
+        """The override when Approach 1's check on the executor's own reference passed and there is no
+        preview: alpha_max when the task is not running (the override does not act; the resume ramp ends at
+        the nominal rate), but the last override when the preview is missing, stale or invalid while the
+        task may run (``CycleInputs.path_preview_missing``, the live cell): the reference checked is the
+        motion at that rate, and a higher one would be a motion no check saw."""
+        sp = self.params.speed_scaling
+        if getattr(inputs, "path_preview_missing", False):
+            return min(max(self.alpha, sp.alpha_min), sp.alpha_max)
+        return sp.alpha_max
 
     def _held_at_rest(self, inputs) -> bool:
         """The robot rests on the path at override 0 and stays there whatever this cycle commands until a later
@@ -442,6 +575,8 @@ class _CandidateCheck:
         self.t_apply = self.t0 + base.timing.reaction_time_s
         self.t_next = self.t_apply + base.timing.period_s  # the next cycle's command takes effect
         self._schedules: dict[float, AlphaTransition] = {}
+        self._windows: dict[int, tuple[AlphaTransition, CandidateWindow]] = {}  # id(schedule): the longest
+        self._grid = SampleGrid(self.t0)
 
     def _schedule(self, alpha: float):
         """The executor's rate after alpha is commanded at t0 + t_r (once per alpha: (a) and (b) share it)."""
@@ -452,8 +587,23 @@ class _CandidateCheck:
 
     def _window(self, schedule: AlphaTransition, lead_s: float) -> ReferenceWindow:
         """The candidate's reference over [t0, t0 + lead + 2 samples] (the cycle reads it at t0 + t_r, at
-        t0 + lead and at the lead-motion nodes)."""
-        return candidate_reference(self.inputs.path_preview, schedule, self.t0, lead_s + 2 * REFERENCE_STEP_S)
+        t0 + lead and at the lead-motion nodes). A shorter window on a schedule already sampled (the (a) and
+        (b) checks of alpha_min: (b) keeps the schedule) is the prefix of the longer one (the same samples)."""
+        horizon = lead_s + 2 * REFERENCE_STEP_S
+        known = self._windows.get(id(schedule))
+        if (
+            known is not None
+            and known[0] is schedule
+            and known[1].times_s.shape[0] >= reference_samples(horizon)
+        ):
+            window = known[1].prefix(reference_samples(horizon))
+        else:
+            window = candidate_reference(self.inputs.path_preview, schedule, self.t0, horizon, self._grid)
+            self._windows[id(schedule)] = (schedule, window)
+        nodes, _ = gauss_legendre(self.t0, self.t0 + lead_s, self.base.zones.quadrature_nodes)
+        # what the cycle reads: t0 + t_r (``_predict``), the lead-motion nodes and t0 + L (``_sizing_stop``)
+        window.prepare([self.t_apply, *nodes, self.t0 + lead_s])
+        return window
 
     def safety_only(self, alpha: float):
         """(a) alone."""

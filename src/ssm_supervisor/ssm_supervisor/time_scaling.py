@@ -30,8 +30,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ssm_supervisor.quintic import quintic_coefficients
-
 MIN_DURATION_S = 0.01  # shortest transition: 10 executor periods of 1 ms (numerical floor, no limit binds)
 MAX_DURATION_S = 10.0  # longest transition tried before the current one is kept (as retiming.plan_resume)
 GROWTH = 1.25  # duration sequence D_0 1.25^k (as retiming.plan_resume)
@@ -39,6 +37,7 @@ TOLERANCE = 1e-9  # on the bounds (floating point)
 # The quick rejection of ``within_limits``: samples (ends included), and how far beyond a bound (relative) a
 # sample must be to reject (far above rounding).
 SCREEN_POINTS = 17
+_ONE_TO_FIVE, _ONE_TO_SIX = np.arange(1, 6), np.arange(1, 7)
 SCREEN_MARGIN = 1e-6
 
 
@@ -92,6 +91,67 @@ class AlphaTransition:
             (self.coeffs / np.arange(1, 7))[::-1],
         )
 
+    @functools.cached_property
+    def _horner_floats(self) -> tuple[list[float], ...]:
+        """``_horner`` as lists of Python floats (``state_at``, ``path_time_at``)."""
+        return tuple(p.tolist() for p in self._horner)
+
+    def state_at(self, t_s: float) -> tuple[float, float, float]:
+        """``state`` at one time, in Python floats: the same floating-point operations (bit for bit), without
+        numpy's cost on 0-d arrays (``retarget`` reads the schedule at one time)."""
+        t = float(t_s)
+        if self.previous is not None and t < self.t_start_s:
+            return self.previous.state_at(t)
+        if t >= self.t_end_s:
+            return float(self.target), 0.0, 0.0
+        tau = min(max(t - self.t_start_s, 0.0), self.duration_s)
+        p0, p1, p2, _ = self._horner_floats
+        return _horner(p0, tau), _horner(p1, tau), _horner(p2, tau)
+
+    def path_time_at(self, t_s: float) -> float:
+        """``path_time`` at one time, in Python floats (as ``state_at``: bit for bit)."""
+        t = float(t_s)
+        if t < self.t_start_s:
+            if self.previous is not None:
+                return self.previous.path_time_at(t)
+            return self.s_start_s + float(self.coeffs[0]) * (t - self.t_start_s)
+        tau = min(max(t - self.t_start_s, 0.0), self.duration_s)
+        s = self.s_start_s + tau * _horner(self._horner_floats[3], tau)
+        return s + self.target * max(t - self.t_end_s, 0.0)
+
+    @functools.cached_property
+    def _horner_rows(self) -> np.ndarray:
+        """(6, 3, 1): the descending coefficients (``_horner``'s) of (s - s_start) / tau, alpha and alpha_dot
+        (led by a zero), by Horner step."""
+        c, rows = np.asarray(self.coeffs, dtype=float), np.zeros((3, 6))
+        rows[0], rows[1], rows[2, 1:] = (
+            (self.coeffs / _ONE_TO_SIX)[::-1],
+            c[::-1],
+            (c[1:] * _ONE_TO_FIVE)[::-1],
+        )
+        return rows.T[:, :, None].copy()
+
+    def path_time_and_rate(self, t_s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(``path_time``, alpha, alpha_dot) at the times ``t_s`` (an array): the values of ``path_time`` and
+        ``state`` (bit for bit: the same operations, the three Horner evaluations stacked in one, a leading
+        zero coefficient leaving Horner's 0 as it is)."""
+        t = np.asarray(t_s, dtype=float)
+        tau = np.clip(t - self.t_start_s, 0.0, self.duration_s)
+        y = np.zeros((3,) + tau.shape)
+        for column in self._horner_rows:
+            y = y * tau + column
+        s = self.s_start_s + tau * y[0]
+        s = s + self.target * np.maximum(t - self.t_end_s, 0.0)
+        after = t >= self.t_end_s
+        a, ad = np.where(after, self.target, y[1]), np.where(after, 0.0, y[2])
+        before = t < self.t_start_s
+        if not np.any(before):
+            return s, a, ad
+        if self.previous is None:  # before the start: the start rate (``path_time``), the start state
+            return np.where(before, self.s_start_s + self.coeffs[0] * (t - self.t_start_s), s), a, ad
+        ps, pa, pad = self.previous.path_time_and_rate(t)
+        return np.where(before, ps, s), np.where(before, pa, a), np.where(before, pad, ad)
+
     def state(self, t_s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(alpha, d alpha/dt, d2 alpha/dt2) at times ``t_s`` (array or scalar; before the start: the start)."""
         tau = np.clip(np.asarray(t_s, dtype=float) - self.t_start_s, 0.0, self.duration_s)
@@ -138,6 +198,14 @@ def _polyval(p: np.ndarray, x) -> np.ndarray:
     """``np.polyval(p, x)`` for a float array ``p`` and float ``x`` (array or 0-d): the same Horner steps from
     zeros, without its argument handling (identical values)."""
     y = np.zeros_like(x)
+    for pv in p:
+        y = y * x + pv
+    return y
+
+
+def _horner(p: list[float], x: float) -> float:
+    """``_polyval`` of one float: the same Horner steps from 0.0."""
+    y = 0.0
     for pv in p:
         y = y * x + pv
     return y
@@ -264,19 +332,30 @@ def first_duration_s(h: float, limits: ScalingLimits) -> float:
 def retarget(current: AlphaTransition, t_s: float, target: float, limits: ScalingLimits) -> AlphaTransition:
     """The schedule after commanding ``target`` (clipped to [0, 1]) at ``t_s`` (module docstring)."""
     target = min(max(float(target), 0.0), 1.0)
-    a, ad, add = (float(x) for x in current.state(t_s))
-    s = float(current.path_time(t_s))
+    a, ad, add = current.state_at(t_s)
+    s = current.path_time_at(t_s)
     if abs(target - a) < TOLERANCE and abs(ad) < TOLERANCE and abs(add) < TOLERANCE:
         return replace(AlphaTransition.constant(t_s, s, target), previous=replace(current, previous=None))
     if t_s < current.t_end_s and abs(current.target - target) < TOLERANCE:
         return current  # the same target while under way: the planned transition goes on
     duration = first_duration_s(target - a, limits)
     while duration <= MAX_DURATION_S:
-        c = quintic_coefficients(a, ad, add, target, 0.0, 0.0, duration)
+        c = _rate_quintic(a, ad, add, target, duration)
         if within_limits(c, duration, limits):
             return AlphaTransition(float(t_s), s, c, duration, target, replace(current, previous=None))
         duration *= GROWTH
     return current
+
+
+def _rate_quintic(a: float, ad: float, add: float, target: float, duration_s: float) -> np.ndarray:
+    """``quintic_coefficients(a, ad, add, target, 0.0, 0.0, duration_s)`` of floats: the same operations on
+    Python floats (bit for bit), without numpy's cost on 0-d arrays."""
+    T, dq0, ddq0, dq1, ddq1 = float(duration_s), ad, add, 0.0, 0.0
+    h = target - a
+    c3 = (20.0 * h - (8.0 * dq1 + 12.0 * dq0) * T - (3.0 * ddq0 - ddq1) * T**2) / (2.0 * T**3)
+    c4 = (-30.0 * h + (14.0 * dq1 + 16.0 * dq0) * T + (3.0 * ddq0 - 2.0 * ddq1) * T**2) / (2.0 * T**4)
+    c5 = (12.0 * h - 6.0 * (dq1 + dq0) * T + (ddq1 - ddq0) * T**2) / (2.0 * T**5)
+    return np.array([a, dq0, 0.5 * ddq0, c3, c4, c5])
 
 
 def clamp_override(value) -> tuple[float, str]:

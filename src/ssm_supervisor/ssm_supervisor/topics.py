@@ -15,6 +15,8 @@ SSM_MARKERS = "/ssm/markers"  # visualization_msgs/MarkerArray: capsules, zones,
 REFERENCE = "/panda/reference"  # trajectory_msgs/JointTrajectory: the executor's reference, next window
 SPEED_OVERRIDE = "/ssm/speed_override"  # std_msgs/Float64, transient local, 20 Hz: alpha (Approach 4)
 TASK_STATUS = "/panda/task_status"  # ssm_interfaces/TaskStatus, 50 Hz
+# ssm_interfaces/ScalingPreview (Approach 4: speed_override sims only): on change and at least at 20 Hz
+SCALING_PREVIEW = "/panda/scaling_preview"
 CLOCK = "/clock"  # rosgraph_msgs/Clock, published by the simulated robot in sim-time runs
 
 

@@ -90,6 +90,14 @@ def capsule_speed_m_s(params: ZoneParams, capsule_names) -> np.ndarray:
     return np.where(arm, max(params.v_h_arm_m_s, params.v_h_m_s), params.v_h_m_s)
 
 
+@functools.lru_cache(maxsize=64)
+def _capsule_speeds(params: ZoneParams, capsule_names: tuple[str, ...]) -> np.ndarray:
+    """``capsule_speed_m_s`` remembered (read-only): the check asks it for every candidate of a cycle."""
+    speed = capsule_speed_m_s(params, capsule_names)
+    speed.setflags(write=False)
+    return speed
+
+
 def human_allowance_m(
     params: ZoneParams, capsule_names, lead_time_s: float, stop_time_s: float, age_s
 ) -> np.ndarray:
@@ -104,7 +112,7 @@ def human_allowance_m(
     (capsules held by the tracker are older). Both leave the zones of Table I as they are and act on the
     human side of the check.
     """
-    speed = capsule_speed_m_s(params, tuple(capsule_names))
+    speed = _capsule_speeds(params, tuple(capsule_names))
     allowance = (speed - params.v_h_m_s) * (lead_time_s + stop_time_s)
     if params.skeleton_age_allowance:
         age = np.broadcast_to(np.asarray(age_s, dtype=float), speed.shape)
@@ -189,31 +197,56 @@ def stop_kinematics(model: CapsuleKinematics, trajectory, n_nodes: int) -> StopK
     Uses ``model.capsule_velocities_batch(Q, dQ) -> (m, 4, 2, 3)`` when the model has it (one call for the
     start and all nodes), else ``capsule_points_and_velocities`` per state.
     """
+    return stop_and_lead_kinematics(model, trajectory, n_nodes, None)[0]
+
+
+def stop_and_lead_kinematics(
+    model: CapsuleKinematics, trajectory, n_nodes: int, lead: LeadStates | None
+) -> tuple[StopKinematics, np.ndarray | None]:
+    """``stop_kinematics`` and, with ``lead``, the lead motion of its states (``lead_motion_m``; else None),
+    from one batch of velocities (each state's the same as alone: the model computes state by state)."""
     times, weights = stop_quadrature(trajectory.stop_time_s, n_nodes)
     q, dq, _ = trajectory.state(times)
-    Q = np.vstack((trajectory.q_i[None], q))
-    dQ = np.vstack((trajectory.dq_i[None], dq))
+    Q = np.vstack((trajectory.q_i[None], q) + (() if lead is None else (lead.q,)))
+    dQ = np.vstack((trajectory.dq_i[None], dq) + (() if lead is None else (lead.dq,)))
+    vel = _velocities(model, Q, dQ)
+    n = times.shape[0] + 1
+    motion = None if lead is None else lead.weights_s @ endpoint_speed(vel[n:])
+    return StopKinematics(vel[0], times, weights, vel[1:n]), motion
+
+
+def _velocities(model: CapsuleKinematics, Q: np.ndarray, dQ: np.ndarray) -> np.ndarray:
+    """End-point velocities (m, 4, 2, 3) of the states (Q, dQ) (m, 7): the model's batch if it has one."""
     batch = getattr(model, "capsule_velocities_batch", None)
     if batch is not None:
-        vel = np.asarray(batch(Q, dQ), dtype=float)
-    else:
-        vel = np.stack([model.capsule_points_and_velocities(Q[i], dQ[i])[1] for i in range(Q.shape[0])])
-    return StopKinematics(vel[0], times, weights, vel[1:])
+        return np.asarray(batch(Q, dQ), dtype=float)
+    return np.stack([model.capsule_points_and_velocities(Q[i], dQ[i])[1] for i in range(Q.shape[0])])
+
+
+@dataclass(frozen=True)
+class LeadStates:
+    """The states (q, dq, each (n, 7)) at the n Gauss-Legendre nodes of [t0, t0 + L] along the executor's
+    reference and the rule's weights (n,) [s]: the lead motion is ``weights_s`` @ v_s,k at those states."""
+
+    weights_s: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+
+
+def lead_states(state_at, t0_s: float, lead_time_s: float, n_nodes: int) -> LeadStates:
+    """The states of ``lead_motion_m`` along ``state_at(t) -> (q, dq, ddq)``."""
+    times, weights = gauss_legendre(t0_s, t0_s + lead_time_s, n_nodes)
+    states = [state_at(t) for t in times]
+    q, dq = np.stack([x[0] for x in states]), np.stack([x[1] for x in states])
+    return LeadStates(weights, np.atleast_2d(q), np.atleast_2d(dq))
 
 
 def lead_motion_m(model: CapsuleKinematics, state_at, t0_s: float, lead_time_s: float, n_nodes: int):
     """Distance [m] each robot capsule's end points may move over [t0, t0 + L] (k,): the integral of
     v_s,k(t) = max(|a_dot_k|, |b_dot_k|) along ``state_at(t) -> (q, dq, ddq)`` (the executor's reference),
     n-point Gauss-Legendre (the reference is a smooth quintic spline)."""
-    times, weights = gauss_legendre(t0_s, t0_s + lead_time_s, n_nodes)
-    states = [state_at(t) for t in times]
-    q, dq = np.stack([x[0] for x in states]), np.stack([x[1] for x in states])
-    batch = getattr(model, "capsule_velocities_batch", None)
-    if batch is not None:
-        vel = np.asarray(batch(np.atleast_2d(q), np.atleast_2d(dq)), dtype=float)
-    else:
-        vel = np.stack([model.capsule_points_and_velocities(q[i], dq[i])[1] for i in range(len(times))])
-    return weights @ endpoint_speed(vel)
+    lead = lead_states(state_at, t0_s, lead_time_s, n_nodes)
+    return lead.weights_s @ endpoint_speed(_velocities(model, lead.q, lead.dq))
 
 
 def endpoint_speed(velocity_m_s: np.ndarray) -> np.ndarray:

@@ -229,3 +229,29 @@ def test_capsule_velocities_batch(model):
         assert np.allclose(batch[i], model.capsule_points_and_velocities(Q[i], dQ[i])[1], atol=1e-14)
     with pytest.raises(RobotModelError):
         model.capsule_velocities_batch(Q, dQ[:5])
+
+
+def test_views_of_pinocchio_buffers_give_the_accessors_values_bit_for_bit(model):
+    """The kinematics read Pinocchio's joint buffers through numpy views (``_pinocchio_views``): the same
+    bits as the per-joint accessors, also for a pickled or copied model (its own Data)."""
+    import copy
+    import pickle
+
+    accessors = PandaModel()
+    accessors._joint_views()
+    accessors._views = None  # the per-joint accessors (the fallback)
+    assert model._joint_views() is not None
+    rng = np.random.default_rng(7)
+    for k in (1, 2, 9, 17):
+        Q, dQ = random_q(rng, model.limits, k), rng.uniform(-2, 2, (k, 7))
+        fast = model.capsule_velocities_batch(Q, dQ)
+        assert fast.tobytes() == accessors.capsule_velocities_batch(Q, dQ).tobytes()
+        for a, b in zip(
+            model.capsule_points_and_velocities(Q[0], dQ[0]),
+            accessors.capsule_points_and_velocities(Q[0], dQ[0]),
+            strict=True,
+        ):
+            assert a.tobytes() == b.tobytes()
+        assert model.capsule_points(Q[-1]).tobytes() == accessors.capsule_points(Q[-1]).tobytes()
+    for other in (pickle.loads(pickle.dumps(model)), copy.deepcopy(model)):
+        assert other.capsule_velocities_batch(Q, dQ).tobytes() == fast.tobytes()

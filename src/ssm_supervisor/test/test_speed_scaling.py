@@ -160,6 +160,23 @@ def test_without_preview_it_is_approach_1(params, model):
     assert out.speed_override == (1.0 if ref.decision == DECISION_CLEAR else 0.0)
 
 
+def test_a_missing_preview_holds_the_last_override_never_raises_it(params, model):
+    """Live cell, preview missing or stale while the task may run: Approach 1's check on the executor's own
+    reference (the motion at the last override) holds that override when it passes; a stop when it fails."""
+    far = replace(
+        inputs_at(10.0, 1.25, 0.4, person=(0.1, -3.0)), path_preview=None, path_preview_missing=True
+    )
+    _, out = scaler_step(params, model, far, alpha_before=0.4)
+    assert out.result.decision == DECISION_CLEAR and out.speed_override == pytest.approx(0.4)
+    not_running = replace(far, path_preview_missing=False)
+    assert scaler_step(params, model, not_running, alpha_before=0.4)[1].speed_override == 1.0
+    near = replace(
+        inputs_at(10.0, 1.25, 0.4, person=(0.1, -0.6)), path_preview=None, path_preview_missing=True
+    )
+    _, out = scaler_step(params, model, near, alpha_before=0.4)
+    assert out.result.decision != DECISION_CLEAR and out.speed_override == 0.0
+
+
 def test_candidate_reference_follows_the_executor_law():
     schedule = AlphaTransition.constant(0.0, 1.0, 1.0)
     preview = PathPreview(schedule, path)
@@ -347,3 +364,62 @@ def test_the_lean_numpy_steps_of_time_scaling_give_numpys_values():
         x = rng.uniform(-1.0, 4.0, 7)
         assert np.array_equal(ts._polyval(c[::-1], x), np.polyval(c[::-1], x))
         assert ts._polyval(c[::-1], np.float64(x[0])) == np.polyval(c[::-1], x[0])
+
+
+def test_the_window_shortcuts_give_the_values_of_a_fresh_window():
+    """A candidate's window from the cycle's ``SampleGrid``, its ``prefix`` (the (a) check of a schedule
+    (b) already sampled) and its ``prepare`` (all the times the cycle reads, at once) give, bit for bit,
+    what a window computed on its own gives at every time."""
+    from ssm_supervisor.speed_scaling import CandidateWindow, SampleGrid
+
+    limits, t0 = ScalingLimits(6.0, 100.0), 10.0
+    preview = PathPreview(AlphaTransition.constant(t0, 1.0, 1.0), path)
+    slow = retarget(retarget(preview.schedule, t0 + 0.05, 0.3, limits), t0 + 0.1, 0.0, limits)
+    grid, rng = SampleGrid(t0), np.random.default_rng(3)
+    for horizon in (0.37, 0.12, 0.5):  # the grid grows, and serves a shorter window from its first samples
+        fresh = candidate_reference(preview, slow, t0, horizon)
+        window = candidate_reference(preview, slow, t0, horizon, grid)
+        short = window.prefix(window.times_s.shape[0] - 9)
+        times = [t0 + 0.05, *rng.uniform(t0, t0 + horizon - 0.05, 12), t0 + horizon - 0.05]
+        for w in (window, short):
+            w.prepare(times)
+            for t in times:
+                fresh_state = fresh.state_at(t)
+                for _ in range(2):  # prepared, then computed
+                    assert all(np.array_equal(x, y) for x, y in zip(w.state_at(t), fresh_state, strict=True))
+        ref = ReferenceWindow(short.times_s, short.q, short.dq, short.ddq)
+        assert all(
+            np.array_equal(getattr(ref, n), getattr(fresh, n)[: ref.times_s.shape[0]])
+            for n in "q dq ddq".split()
+        )
+        assert isinstance(short, CandidateWindow)
+
+
+def test_the_scalar_and_stacked_steps_of_time_scaling_give_numpys_values():
+    """``state_at``/``path_time_at`` (Python floats, ``retarget``), ``path_time_and_rate`` (one stacked Horner
+    pass, the candidates' windows) and ``_rate_quintic`` give the values of ``state``, ``path_time`` and
+    ``quintic_coefficients`` bit for bit."""
+    from dataclasses import replace as replaced
+
+    from ssm_supervisor import time_scaling as ts
+    from ssm_supervisor.quintic import quintic_coefficients
+
+    rng, limits = np.random.default_rng(4), ScalingLimits(6.0, 100.0)
+    for i in range(300):
+        s = AlphaTransition.constant(rng.uniform(0, 50), rng.uniform(0, 50), rng.uniform(0, 1))
+        for _ in range(i % 4):
+            s = retarget(
+                s, s.t_start_s + rng.uniform(0, 0.4), float(rng.choice([0.0, 1.0, rng.uniform()])), limits
+            )
+        s = replaced(s, previous=None) if i % 5 == 0 else s
+        t = np.concatenate((s.t_start_s + rng.uniform(-0.5, 1.0, 20), [s.t_start_s, s.t_end_s]))
+        stacked = s.path_time_and_rate(t)
+        for x, y in zip(stacked, (s.path_time(t), *s.state(t)[:2]), strict=True):
+            assert x.tobytes() == y.tobytes()
+        for tk in t:
+            assert [v.hex() for v in s.state_at(tk)] == [float(v).hex() for v in s.state(tk)]
+            assert s.path_time_at(tk).hex() == float(s.path_time(tk)).hex()
+        a, ad, add, target = rng.uniform(0, 1), rng.uniform(-6, 6), rng.uniform(-100, 100), rng.uniform(0, 1)
+        d = 0.01 * 1.25 ** (i % 30)
+        c = quintic_coefficients(a, ad, add, target, 0.0, 0.0, d)
+        assert ts._rate_quintic(a, ad, add, target, d).tobytes() == c.tobytes()

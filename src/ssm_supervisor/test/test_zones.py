@@ -16,8 +16,11 @@ from ssm_supervisor.zones import (
     StopKinematics,
     ZoneError,
     endpoint_speed,
+    lead_motion_m,
+    lead_states,
     projected_speed,
     size_zones,
+    stop_and_lead_kinematics,
     stop_kinematics,
     stop_quadrature,
 )
@@ -191,3 +194,22 @@ def test_quadrature_accuracy_on_test_a_stops():
         assert np.abs(free - ref_free).max() < 1e-3
         assert np.abs(proj - ref_proj).max() < 1e-3
         assert ref_free.max() > 0.02  # the stops do move (the test is not vacuous)
+
+
+def test_stop_and_lead_kinematics_in_one_batch_are_those_computed_apart():
+    """The cycle computes the lead motion's velocities with the stop's, in one batch: bit for bit
+    ``stop_kinematics`` and ``lead_motion_m`` apart."""
+    from ssm_supervisor.reference import ReferenceWindow
+    from ssm_supervisor.robot_model import PandaModel
+
+    model, W = PandaModel(), PAPER_TEST_A_WAYPOINTS
+    seg = Quintic.rest_to_rest(W[0], W[1], SEGMENT_TIME_S)
+    times = 0.9 + 0.005 * np.arange(30)
+    ref = ReferenceWindow(times, *seg.state(times))
+    traj = StopTrajectory.plan(*ref.state_at(0.95), 0.25)
+    kin, motion = stop_and_lead_kinematics(model, traj, 8, lead_states(ref.state_at, 0.9, 0.1, 8))
+    alone = stop_kinematics(model, traj, 8)
+    for name in ("start_velocity_m_s", "node_times_s", "weights_s", "node_velocity_m_s"):
+        assert getattr(kin, name).tobytes() == getattr(alone, name).tobytes()
+    assert motion.tobytes() == lead_motion_m(model, ref.state_at, 0.9, 0.1, 8).tobytes()
+    assert motion.max() > 0.0 and stop_and_lead_kinematics(model, traj, 8, None)[1] is None
