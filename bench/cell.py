@@ -6,9 +6,12 @@ half (two busy loops; ``bench/load.py``).
 1. Reaction latency (real time): the simulated robot and the supervisor (Approach 1) run as nodes; this
    script is the tracker: it publishes a person far away at 30 Hz, and at random instants while the robot
    moves puts the person next to the robot's base (a certain violation) and publishes at once. It listens to
-   /ssm/stop_trajectory as the executor does (same machine, same DDS path) and to /ssm/status:
+   /ssm/stop_trajectory (a Python subscriber, same machine, same DDS path) and to /ssm/status:
    - ``reaction_latency_*``: from the start t0 of the supervisor cycle that first saw the violating skeleton
-     (SafetyStatus stamp) to the stop trajectory received;
+     to the stop trajectory's arrival at the simulated robot (its stop callback, on the robot's SCHED_FIFO
+     ROS thread; the robot's loop statistics give stop stamp - t_r -> arrival, wall clock, for each stop);
+   - ``probe_reaction_latency_*``: the same cycle start (SafetyStatus stamp) to the stop received by this
+     script's own subscriber (a Python executor without realtime priority: an upper bound);
    - ``skeleton_to_stop_*``: from the skeleton published to the stop received; this includes the wait for the
      next 20 Hz cycle (up to one period, 50 ms) and is bounded by t_r + one period by design.
 2. Sim-time speed: ``ssm-cell run --rate 0`` (Test A, Approach 1, a synthetic participant): task time over
@@ -17,7 +20,7 @@ half (two busy loops; ``bench/load.py``).
    Approach 1, the Test A task repeated to last ``--node-seconds`` (default 60 s): status rate, callback time
    p99, overruns, from the bag over the first ``--node-seconds`` of statuses.
 
-    python bench/cell.py [--trials 30] [--node-seconds 60]
+    python bench/cell.py [--trials 30] [--node-seconds 60] [--no-node]
 """
 
 from __future__ import annotations
@@ -171,8 +174,10 @@ def reaction_latency(trials: int) -> dict:
     domain = random.SystemRandom().randint(101, 200)
     log_dir = ROOT / "build" / "bench" / "cell_latency_logs"
     procs = ProcessSet(log_dir, cell_environment(domain, log_dir))
-    long_task = {"sim": {"task": str(repeated_task(3.0 * trials + 30.0))}}  # trials never run out of task
-    for spec in cell_nodes(CellOptions(approach="optimal", rate=1.0, extra=long_task)):
+    stats_file = log_dir / "sim_loop_stats.json"
+    stats_file.unlink(missing_ok=True)
+    sim_extra = {"task": str(repeated_task(3.0 * trials + 30.0)), "loop_stats_file": str(stats_file)}
+    for spec in cell_nodes(CellOptions(approach="optimal", rate=1.0, extra={"sim": sim_extra})):
         if spec.name in ("sim", "supervisor"):
             procs.start(spec.name, [executable(spec.executable), *spec.ros_args(config_dir())])
     probe = LatencyProbe(domain)
@@ -197,11 +202,18 @@ def reaction_latency(trials: int) -> dict:
         procs.stop_in_order(["supervisor", "sim"])
     if not pipeline:
         raise RuntimeError("no latency trial succeeded")
-    p, t = percentiles_ms(pipeline), percentiles_ms(total)
+    at_robot = json.loads(stats_file.read_text()).get("stop_delays_ms", []) if stats_file.exists() else []
+    if not at_robot:
+        raise RuntimeError(f"the simulated robot reported no stop delays ({stats_file})")
+    r, p, t = percentiles_ms(np.asarray(at_robot) * 1e-3), percentiles_ms(pipeline), percentiles_ms(total)
     return {
-        "reaction_latency_p50_ms": p["p50"],
-        "reaction_latency_p99_ms": p["p99"],
-        "reaction_latency_max_ms": p["max"],
+        "reaction_latency_p50_ms": r["p50"],
+        "reaction_latency_p99_ms": r["p99"],
+        "reaction_latency_max_ms": r["max"],
+        "reaction_latency_stops": len(at_robot),
+        "probe_reaction_latency_p50_ms": p["p50"],
+        "probe_reaction_latency_p99_ms": p["p99"],
+        "probe_reaction_latency_max_ms": p["max"],
         "skeleton_to_stop_p50_ms": t["p50"],
         "skeleton_to_stop_p99_ms": t["p99"],
         "skeleton_to_stop_max_ms": t["max"],
@@ -275,6 +287,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--trials", type=int, default=30)
     p.add_argument("--node-seconds", type=float, default=60.0)
+    p.add_argument("--no-node", action="store_true", help="cell.json only (not supervisor_node.json)")
     args = p.parse_args(argv)
     OUT.mkdir(parents=True, exist_ok=True)
 
@@ -288,6 +301,8 @@ def main(argv: list[str] | None = None) -> int:
     cell = idle_and_loaded(cell_figures)
     (OUT / "cell.json").write_text(json.dumps(cell, indent=2))
     print(json.dumps(cell, indent=2))
+    if args.no_node:
+        return 0
     print(f"cell bench: supervisor node in a real-time cell for {args.node_seconds:.0f} s", flush=True)
     node = idle_and_loaded(lambda: supervisor_node(args.node_seconds))
     (OUT / "supervisor_node.json").write_text(json.dumps(node, indent=2))

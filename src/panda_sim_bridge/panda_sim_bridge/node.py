@@ -75,6 +75,7 @@ UNRECORDED_TOPICS = ls.UNRECORDED_TOPICS
 DT_NS = ls.DT_NS  # 1 kHz
 SETTLED_RAD_S = 1e-3  # "at rest" for exit_on_done
 WARMUP_TICKS = 1000  # loop statistics leave out the first second (DDS discovery, first allocations)
+STOP_DELAYS_KEPT = 10_000  # stop delays kept for the loop statistics (a stop every cycle for over 8 min)
 
 
 def parameter_table() -> tuple[tuple[str, object, str], ...]:
@@ -247,6 +248,8 @@ class SimNode(Node):
         self.sim_time = p.uses_sim_time
         timing = supervisor_timing(p)
         self.override_delay_s = timing.reaction_time_s  # t_r: as the stop of the same cycle
+        # real time: each stop's delay from its cycle's start (stamp - t_r) to its arrival here (loop stats)
+        self.stop_delays_ms: collections.deque = collections.deque(maxlen=STOP_DELAYS_KEPT)
         self.stop_time_wc_s = timing.stop_time_wc_s
         task = load_task(p.task)
         ex_config = ExecutorConfig(
@@ -341,7 +344,8 @@ class SimNode(Node):
         if path:
             Path(path).parent.mkdir(parents=True, exist_ok=True)
             skip = min(WARMUP_TICKS, max(self.stats.n - 1000, 0))  # without the first second (discovery)
-            summary = {**self.stats.summary(skip), "warmup_ticks_skipped": skip, **self._task_summary()}
+            summary = {**self.stats.summary(skip), "warmup_ticks_skipped": skip, **self._task_summary(),
+                       "stop_delays_ms": list(self.stop_delays_ms)}  # fmt: skip
             Path(path).write_text(json.dumps(summary, indent=2))
 
     def _task_summary(self) -> dict:
@@ -361,8 +365,13 @@ class SimNode(Node):
 
     # ----- callbacks (ROS executor thread): never raise, only queue inputs --------------------------
     def _on_stop(self, msg) -> None:
+        arrived_ns = time.time_ns()
         try:
-            self.inbox.append(("stop", parse_stop_message(msg)))
+            stop = parse_stop_message(msg)
+            self.inbox.append(("stop", stop))
+            if not self.sim_time:  # the cycle began t_r before the stop's start (wall clock)
+                cycle_start_ns = stop[0] - int(round(self.override_delay_s * 1e9))  # stop[0]: start [ns]
+                self.stop_delays_ms.append((arrived_ns - cycle_start_ns) * 1e-6)
         except Exception as exc:
             self.get_logger().error(f"malformed stop trajectory ({exc}): stopping now with t_s,wc")
             self.inbox.append(("malformed", str(exc)))

@@ -49,14 +49,24 @@ def test_parse_stop_message_reorders_joints_and_rejects_bad_ones() -> None:
 
 
 @pytest.mark.ros
-def test_node_runs_the_task_and_stops_on_a_malformed_stop(ros_node, spin, processes) -> None:
+def test_node_runs_the_task_and_stops_on_a_malformed_stop(ros_node, spin, processes, tmp_path) -> None:
+    """Also: a valid stop's delay from its cycle's start (stamp - t_r) to its arrival is in the loop
+    statistics (``stop_delays_ms``, what bench/cell.py reports as the reaction latency)."""
+    import json
+
+    from builtin_interfaces.msg import Duration
     from sensor_msgs.msg import JointState
     from ssm_interfaces.msg import SafetyStatus, TaskStatus
-    from trajectory_msgs.msg import JointTrajectory
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+    from fluency_logger.ros_time import ns_to_sec_nanosec
+    from ssm_supervisor.params import load_params, packaged_params_file
+
+    stats = tmp_path / "loop.json"
     proc = processes.start(
-        _sim_executable(), "--ros-args", "-p", "realtime_priority:=0", "-p", "task:=test_B", name="sim"
-    )
+        _sim_executable(), "--ros-args", "-p", "realtime_priority:=0", "-p", "task:=test_B",
+        "-p", f"loop_stats_file:={stats}", name="sim",
+    )  # fmt: skip
     got = {"js": 0, "status": None, "ref": None, "stops_seen": 0}
 
     def on_js(msg: JointState) -> None:
@@ -89,6 +99,20 @@ def test_node_runs_the_task_and_stops_on_a_malformed_stop(ros_node, spin, proces
     assert spin(ros_node, lambda: status().stops >= 1 and status().state_name in ("stopping", "stopped"), 5.0)
     assert spin(ros_node, lambda: status().state_name in ("resuming", "running"), 5.0)  # statuses still clear
     assert status().error == "" and proc.poll() is None
+    assert spin(ros_node, lambda: status().state_name == "running", 10.0)
+    t_r_s = load_params(packaged_params_file()).timing.reaction_time_s  # the sim's t_r (no params file)
+    stop = JointTrajectory(joint_names=[f"panda_joint{i}" for i in range(1, 8)])
+    cycle_start_ns = ros_node.get_clock().now().nanoseconds
+    stop.header.stamp.sec, stop.header.stamp.nanosec = ns_to_sec_nanosec(cycle_start_ns + int(t_r_s * 1e9))
+    q = list(got["ref"].points[0].positions)
+    stop.points = [JointTrajectoryPoint(positions=q, time_from_start=Duration(sec=0, nanosec=0)),
+                   JointTrajectoryPoint(positions=q, time_from_start=Duration(sec=0, nanosec=300_000_000))]  # fmt: skip
+    stops_before = status().stops
+    pub_stop.publish(stop)
+    assert spin(ros_node, lambda: status().stops > stops_before, 5.0)
+    assert processes.stop(proc) == 0
+    delays = json.loads(stats.read_text())["stop_delays_ms"]
+    assert len(delays) == 1 and 0.0 < delays[0] < 5000.0  # this test's own publish, over DDS
 
 
 @pytest.mark.ros
