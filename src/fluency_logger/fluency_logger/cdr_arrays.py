@@ -19,6 +19,7 @@ rclpy's ``serialize_message`` of the same message (the tests compare them).
 
 from __future__ import annotations
 
+import functools
 import struct
 
 import numpy as np
@@ -174,9 +175,9 @@ def decode_trajectory(data: bytes) -> tuple:
     size, counts, floats, duration = _point_layout(first % 8, k)
     if size % 8:  # the points do not repeat with the same alignment: never with float64 arrays
         raise CdrError("unexpected JointTrajectoryPoint layout")
-    starts = first + size * np.arange(n)
-    if ENCAPSULATION_SIZE + first + size * n > len(data):
+    if ENCAPSULATION_SIZE + first + size * n > len(data):  # before anything is sized by n
         raise CdrError(f"message truncated: {n} points of {k} joints need {first + size * n} payload bytes")
+    starts = first + size * np.arange(n)
     words = np.frombuffer(data, dtype="<u4", count=(len(data) - ENCAPSULATION_SIZE) // 4,
                           offset=ENCAPSULATION_SIZE)  # fmt: skip
     found = words[(starts[:, None] + counts[None, :]) // 4]
@@ -191,10 +192,12 @@ def decode_trajectory(data: bytes) -> tuple:
     return (sec, nanosec), names, d, values[:, 0], values[:, 1], values[:, 2]
 
 
+@functools.lru_cache(maxsize=64)
 def _point_layout(phase: int, k: int) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
     """A JointTrajectoryPoint of k positions, velocities, accelerations and no effort that starts at a
     payload offset = ``phase`` (mod 8): (size, offsets of its 4 length words, (3, k) offsets of its float64
-    values, offsets of the Duration's sec and nanosec), relative to its start."""
+    values, offsets of the Duration's sec and nanosec), relative to its start. Kept per (phase, k): the
+    arrays are shared, never written."""
     lay = _Layout()
     lay.buf += b"\x00" * phase
     counts, floats = [], []

@@ -95,3 +95,10 @@ def test_decode_refuses_other_layouts():
         decode_trajectory(raw[: len(raw) - 9])
     with pytest.raises(CdrError):
         decode_trajectory(b"\x00\x00\x00\x00" + raw[4:])  # big-endian
+    huge = bytearray(raw)  # a point count of 4e9 in a short message: refused before anything is sized by it
+    names_end = len(
+        TrajectoryEncoder(NAMES).encode(1, [], np.zeros((0, 7)), np.zeros((0, 7)), np.zeros((0, 7)))
+    )
+    huge[names_end - 4 : names_end] = (0xFFFFFFFF).to_bytes(4, "little")
+    with pytest.raises(CdrError, match="truncated"):
+        decode_trajectory(bytes(huge))
