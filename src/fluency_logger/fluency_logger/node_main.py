@@ -25,6 +25,10 @@ from rclpy.signals import SignalHandlerOptions
 N = TypeVar("N")
 Failure = tuple[type[BaseException] | tuple[type[BaseException], ...], Callable[[Any], str]]
 INTERRUPTS = (KeyboardInterrupt, ExternalShutdownException)
+# rclpy's SIGINT handler shuts the context down from the signal, possibly while the executor is inside rcl
+# (building a wait set, taking a message): rcl then raises RCLError, a RuntimeError ("the given context is
+# not valid"). Once the context is shut down that is the normal end of any node (seen: the tracker exited 1).
+ENDED_BY_SHUTDOWN: tuple[type[BaseException], ...] = (RuntimeError,)
 
 
 def one_line(exc: BaseException) -> str:
@@ -40,11 +44,12 @@ def run_node(
     *,
     start_failures: Sequence[Failure] = (),
     failures: Sequence[Failure] = (),
-    ended_by_shutdown: tuple[type[BaseException], ...] = (),
+    ended_by_shutdown: tuple[type[BaseException], ...] = ENDED_BY_SHUTDOWN,
     finish: Callable[[N], None] | None = None,
 ) -> int:
     """``rclpy.init(args=argv)`` with rclpy's signal handlers, then the node's life (see the module).
-    ``ended_by_shutdown``: exceptions that are a normal end once the context is shut down (raised else)."""
+    ``ended_by_shutdown``: exceptions that are a normal end once the context is shut down (raised else;
+    default ``ENDED_BY_SHUTDOWN``)."""
     rclpy.init(args=argv)
     return _life(prog, make, run, start_failures, failures, INTERRUPTS, ended_by_shutdown, finish, _shutdown)
 

@@ -76,6 +76,7 @@ def test_ended_by_shutdown_only_once_the_context_is_shut_down(log) -> None:
 
     ended = (RuntimeError,)
     assert node_main.run_node("n", [], lambda: FakeNode(log), shut_then_raise, ended_by_shutdown=ended) == 0
+    assert node_main.run_node("n", [], lambda: FakeNode(log), shut_then_raise) == 0  # the default: any node
     with pytest.raises(RuntimeError):
         node_main.run_node(
             "n", [], lambda: FakeNode(log), lambda n: _raise(RuntimeError()), ended_by_shutdown=ended

@@ -728,8 +728,6 @@ def main(argv: list[str] | None = None) -> int:
         lambda: SupervisorNode(file_given=params_file_given(argv)),
         rclpy.spin,
         failures=[(ParameterError, lambda exc: f"invalid parameters: {exc}")],
-        # SIGINT shut the context down while the executor was taking a message: a normal end
-        ended_by_shutdown=(RuntimeError,),
     )
 
 
