@@ -5,8 +5,9 @@ every 10 ms, and the supervisor reads every reference. Built as Python messages 
 reference costs about 0.2 ms to publish and 0.4 ms to read (deserialize and convert); here its layout is
 computed once (``_Layout``: the offset of every field, with XCDR1's alignment of each primitive to its size
 relative to the payload start, ``fluency_logger.cdr``) and a message is a copy of a template with its stamp
-and its float64 values written or read through index arrays: tens of microseconds, and bytes identical to
-rclpy's ``serialize_message`` of the same message (the tests compare them).
+and its float64 values written or read through index arrays: tens of microseconds. What rclpy deserializes
+from these bytes is the message built field by field (the tests compare them; only the padding bytes, which
+rclpy leaves uninitialised, and its trailing slack differ from ``serialize_message``'s).
 
 - ``JointStateEncoder(names, frame_id).encode(stamp_ns, position, velocity, effort)``: sensor_msgs/JointState.
 - ``TrajectoryEncoder(names, frame_id).encode(stamp_ns, times_from_start_ns, q, dq, ddq)``: a
