@@ -161,9 +161,11 @@ class FakeCell:
             self.last_frame_ms = tick
 
     def _reference(self, _stamp):
+        from builtin_interfaces.msg import Duration
         from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-        from ssm_supervisor.node import s_to_duration, s_to_stamp
+        from fluency_logger.ros_time import s_to_stamp as stamp_of
+        from ssm_supervisor.node import s_to_stamp
 
         window = self.sim.reference_window()
         msg = JointTrajectory(joint_names=[f"panda_joint{i}" for i in range(1, 8)])
@@ -172,7 +174,7 @@ class FakeCell:
         msg.points = [
             JointTrajectoryPoint(positions=window.q[i].tolist(), velocities=window.dq[i].tolist(),
                                  accelerations=window.ddq[i].tolist(),
-                                 time_from_start=s_to_duration(float(window.times_s[i]) - t_first))
+                                 time_from_start=stamp_of(float(window.times_s[i]) - t_first, Duration))
             for i in range(len(window.times_s))
         ]  # fmt: skip
         return msg

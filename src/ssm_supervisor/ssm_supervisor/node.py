@@ -31,7 +31,7 @@ import time
 
 import numpy as np
 import rclpy
-from builtin_interfaces.msg import Duration, Time
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import CallbackGroup
@@ -128,11 +128,6 @@ _STATE_COLOURS = ((0.1, 0.8, 0.2, 0.15), (0.9, 0.1, 0.1, 0.25), (0.95, 0.7, 0.1,
 def s_to_stamp(t_s: float) -> Time:
     """A time [s] as a builtin_interfaces/Time (``fluency_logger.ros_time``)."""
     return ros_time.s_to_stamp(t_s, Time)
-
-
-def s_to_duration(t_s: float) -> Duration:
-    """A duration [s] as a builtin_interfaces/Duration (``fluency_logger.ros_time``)."""
-    return ros_time.s_to_stamp(t_s, Duration)
 
 
 def joint_state_arrays(msg: JointState) -> tuple[np.ndarray, np.ndarray]:
