@@ -13,9 +13,12 @@ half (two busy loops; ``bench/load.py``).
    - ``probe_reaction_latency_*``: the same cycle start (SafetyStatus stamp) to the stop received by this
      script's own subscriber (a Python executor without realtime priority: an upper bound);
    - ``skeleton_to_stop_*``: from the skeleton published to the stop received; this includes the wait for the
-     next 20 Hz cycle (up to one period, 50 ms) and is bounded by t_r + one period by design.
+     next 20 Hz cycle (up to one period, 50 ms) and is bounded by t_r + one period by design;
+   - ``stop_cycle_*``: the stopping cycle's own time until its stop and status were published (SafetyStatus
+     ``cycle_time_ms``); reaction latency minus this is the delivery to the robot.
 2. Sim-time speed: ``ssm-cell run --rate 0`` (Test A, Approach 1, a synthetic participant): task time over
-   wall time.
+   wall time (``simtime_speedup``, start-up and shutdown included) and over the wall time of the robot's
+   loop alone (``simtime_running_speedup``).
 3. The supervisor node (issue 6): a real-time cell with a participant walking Test A near the robot,
    Approach 1, the Test A task repeated to last ``--node-seconds`` (default 60 s): status rate, callback time
    p99, overruns, from the bag over the first ``--node-seconds`` of statuses.
@@ -150,7 +153,7 @@ class LatencyProbe:
         if cycle is None:
             return None
         t0 = cycle.header.stamp.sec + cycle.header.stamp.nanosec * 1e-9
-        return t_recv - t0, t_recv - t_pub
+        return t_recv - t0, t_recv - t_pub, cycle.cycle_time_ms * 1e-3
 
     def close(self) -> None:
         import rclpy
@@ -182,7 +185,7 @@ def reaction_latency(trials: int) -> dict:
             procs.start(spec.name, [executable(spec.executable), *spec.ros_args(config_dir())])
     probe = LatencyProbe(domain)
     rng = random.Random(1)
-    pipeline, total = [], []
+    pipeline, total, stop_cycle = [], [], []
     try:
         probe.spin(3.0)
         while len(pipeline) < trials:
@@ -195,6 +198,7 @@ def reaction_latency(trials: int) -> dict:
             if result is not None:
                 pipeline.append(result[0])
                 total.append(result[1])
+                stop_cycle.append(result[2])
                 print(f"  trial {len(pipeline):2d}: cycle -> stop {result[0] * 1e3:5.2f} ms, "
                       f"skeleton -> stop {result[1] * 1e3:5.1f} ms", flush=True)  # fmt: skip
     finally:
@@ -206,6 +210,7 @@ def reaction_latency(trials: int) -> dict:
     if not at_robot:
         raise RuntimeError(f"the simulated robot reported no stop delays ({stats_file})")
     r, p, t = percentiles_ms(np.asarray(at_robot) * 1e-3), percentiles_ms(pipeline), percentiles_ms(total)
+    c = percentiles_ms(stop_cycle)
     return {
         "reaction_latency_p50_ms": r["p50"],
         "reaction_latency_p99_ms": r["p99"],
@@ -217,6 +222,9 @@ def reaction_latency(trials: int) -> dict:
         "skeleton_to_stop_p50_ms": t["p50"],
         "skeleton_to_stop_p99_ms": t["p99"],
         "skeleton_to_stop_max_ms": t["max"],
+        "stop_cycle_p50_ms": c["p50"],
+        "stop_cycle_p99_ms": c["p99"],
+        "stop_cycle_max_ms": c["max"],
         "latency_trials": len(pipeline),
     }
 
@@ -250,14 +258,24 @@ def repeated_task(seconds: float) -> Path:
 
 
 def simtime_speedup() -> dict:
-    from fluency_logger.bag_reader import read_bag
+    """Task time over the run's wall time (start-up and shutdown of the nodes included: a lower bound), and
+    over the wall time the robot's loop ran (``simtime_running_speedup``: its loop statistics, joint states
+    per wall second over the cell's joint-state rate in task time; the first second of ticks is left out)."""
+    import yaml
 
-    report, wall = cell_run(0.0, "cell_simtime", 600.0)
+    from fluency_logger.bag_reader import read_bag
+    from ssm_bringup.config import config_dir
+
+    stats_file = OUT / "cell_simtime_loop_stats.json"
+    stats_file.unlink(missing_ok=True)
+    report, wall = cell_run(0.0, "cell_simtime", 600.0, extra={"sim": {"loop_stats_file": str(stats_file)}})
     task = read_bag(report.bag_dir).task
     sim_s = float(task.elapsed_s[-1]) if task is not None and len(task) else float("nan")
-    wall_task = wall  # includes start-up and shutdown of the nodes: a lower bound of the speedup
-    return {"simtime_speedup": sim_s / wall_task, "simtime_task_s": sim_s, "simtime_wall_s": wall_task,
-            "simtime_done": bool(report.done)}  # fmt: skip
+    loop = json.loads(stats_file.read_text()) if stats_file.exists() else {}
+    sim_params = yaml.safe_load((config_dir() / "cell.yaml").read_text())["sim"]["ros__parameters"]
+    running = loop.get("rate_hz", float("nan")) / sim_params["joint_state_rate_hz"]
+    return {"simtime_speedup": sim_s / wall, "simtime_task_s": sim_s, "simtime_wall_s": wall,
+            "simtime_running_speedup": running, "simtime_done": bool(report.done)}  # fmt: skip
 
 
 def supervisor_node(seconds: float) -> dict:

@@ -133,22 +133,43 @@ class TrajectoryEncoder:
         return self._template(len(t_ns)).encode(stamp_ns, (q, dq, ddq), words)
 
     def _template(self, n: int) -> _Template:
-        if n not in self._templates:
+        """The layout of n points, made once. When a point repeats with the same alignment (``_point_layout``:
+        always with the float64 arrays of 8-byte multiples, e.g. 7 joints), the header and the names are
+        followed by n copies of one point: a stop of a new length costs tens of microseconds on its path,
+        not a millisecond of field-by-field layout."""
+        t = self._templates.get(n)
+        if t is None:
             lay = _Layout()
             lay.header(self.frame_id)
             lay.strings(self.names)
             lay.u32(n)
-            k = len(self.names)
-            idx = np.empty((3, n, k), dtype=np.int64)
-            durations = np.empty((n, 2), dtype=np.int64)
-            for i in range(n):
-                for a in range(3):
-                    idx[a, i] = lay.f64_sequence(k)
-                lay.f64_sequence(0)  # effort
-                lay.stamp(0, 0)
-                durations[i] = (lay.offset // 4 - 2, lay.offset // 4 - 1)
-            self._templates[n] = _Template(lay, list(idx), durations)
-        return self._templates[n]
+            k, first = len(self.names), lay.offset  # payload offset of point 0
+            size, counts, floats, duration = _point_layout(first % 8, k)
+            if size % 8:
+                return self._field_by_field(lay, n)
+            point = bytearray(size)
+            for offset, length in zip(counts, (k, k, k, 0), strict=True):  # q, dq, ddq; no effort
+                struct.pack_into("<I", point, int(offset), length)
+            lay.buf += bytes(point) * n
+            starts = first + size * np.arange(n)
+            idx = (starts[None, :, None] + floats[:, None, :]) // 8  # (3, n, k) float64 indices
+            durations = (starts[:, None] + duration[None, :]) // 4  # (n, 2) uint32 indices: sec, nanosec
+            t = self._templates[n] = _Template(lay, list(idx), durations)
+        return t
+
+    def _field_by_field(self, lay: _Layout, n: int) -> _Template:
+        """``_template`` for points whose alignment changes from one to the next: each laid out in turn."""
+        k = len(self.names)
+        idx = np.empty((3, n, k), dtype=np.int64)
+        durations = np.empty((n, 2), dtype=np.int64)
+        for i in range(n):
+            for a in range(3):
+                idx[a, i] = lay.f64_sequence(k)
+            lay.f64_sequence(0)  # effort
+            lay.stamp(0, 0)
+            durations[i] = (lay.offset // 4 - 2, lay.offset // 4 - 1)
+        t = self._templates[n] = _Template(lay, list(idx), durations)
+        return t
 
 
 def durations_ns(times_s) -> np.ndarray:

@@ -62,6 +62,28 @@ def test_trajectory_encoder_is_the_message(points):
         )
 
 
+@pytest.mark.parametrize("joints", [1, 2, 3, 7])
+@pytest.mark.parametrize("frame_id", ["", "panda_link0"])
+def test_trajectory_layouts_of_any_alignment_are_the_message(joints, frame_id):
+    """Points that repeat with the same alignment are laid out by copying one (7 joints: float64 arrays of
+    8-byte multiples), the others field by field (1 joint: 8 bytes of values after a 4-byte length)."""
+    names = [f"j{i}" for i in range(joints)]
+    encoder = TrajectoryEncoder(names, frame_id)
+    for points in (0, 1, 3, 80):
+        times = np.arange(points) * 0.005
+        q, dq, ddq = RNG.standard_normal((3, points, joints))
+        msg = deserialize_message(encoder.encode(42, durations_ns(times), q, dq, ddq), JointTrajectory)
+        assert (
+            list(msg.joint_names) == names and msg.header.frame_id == frame_id and len(msg.points) == points
+        )
+        for i, p in enumerate(msg.points):
+            assert np.array_equal(p.positions, q[i]) and np.array_equal(p.velocities, dq[i])
+            assert np.array_equal(p.accelerations, ddq[i]) and len(p.effort) == 0
+            assert (p.time_from_start.sec, p.time_from_start.nanosec) == divmod(
+                int(durations_ns(times)[i]), 10**9
+            )
+
+
 def test_decode_reads_what_rclpy_serialized():
     """rclpy's bytes (with its padding and trailing slack) read as deserializing reads them."""
     times = np.arange(51) * 0.005

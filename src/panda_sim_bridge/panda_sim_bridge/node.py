@@ -23,7 +23,6 @@ from __future__ import annotations
 import collections
 import gc
 import json
-import math
 import os
 import sys
 import threading
@@ -35,6 +34,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from ssm_interfaces.msg import SafetyStatus, ScalingPreview, Skeletons, TaskStatus
@@ -44,7 +44,7 @@ from trajectory_msgs.msg import JointTrajectory
 from fluency_logger.cdr import stamp_ns as header_stamp_ns
 from fluency_logger.cdr_arrays import JointStateEncoder, TrajectoryEncoder, durations_ns
 from fluency_logger.node_main import run_node
-from fluency_logger.ros_time import ns_to_sec_nanosec, stamp_to_ns, stamp_to_s
+from fluency_logger.ros_time import ns_to_sec_nanosec, stamp_to_ns
 from panda_sim_bridge import lockstep as ls
 from panda_sim_bridge.arm import ArmConfig
 from panda_sim_bridge.executor import ExecutorConfig
@@ -64,6 +64,7 @@ from panda_sim_bridge.sim_params import (
     watchdog_timeout_s,
 )
 from panda_sim_bridge.sim_step import RobotSim
+from panda_sim_bridge.stop_message import parse_stop_bytes
 from panda_sim_bridge.stops import StopRequest
 from panda_sim_bridge.tasks import load_task
 from ssm_supervisor import topics
@@ -140,49 +141,8 @@ def print_help() -> None:
         print(f"  {kind:<10} {topic:<22} {msg_type:<32} {text}")
 
 
-class StopMessageError(ValueError):
-    """A stop trajectory message that cannot be read (the node then stops at once with t_s,wc)."""
-
-
-def parse_stop_message(msg) -> tuple[int, float, np.ndarray, np.ndarray | None, np.ndarray | None]:
-    """(start stamp [ns], t_s [s], q_i, dq_i, ddq_i) of a JointTrajectory stop message (see COMMON topics).
-
-    Start = header.stamp + first point's time_from_start; t_s = last - first time_from_start; joints are
-    reordered to panda_joint1..7 when names are given.
-    """
-    from ssm_supervisor.robot_model import JOINT_NAMES
-
-    if not msg.points:
-        raise StopMessageError("stop trajectory without points")
-    names = list(msg.joint_names)
-    if names:
-        if sorted(names) != sorted(JOINT_NAMES) or len(names) != 7:
-            raise StopMessageError(f"stop trajectory joint names {names} are not panda_joint1..7")
-        order = [names.index(n) for n in JOINT_NAMES]
-    else:
-        order = list(range(7))
-    first, last = msg.points[0], msg.points[-1]
-
-    def vec(values, what: str, optional: bool) -> np.ndarray | None:
-        if len(values) == 0 and optional:
-            return None
-        if len(values) != 7:
-            raise StopMessageError(f"stop trajectory first point has {len(values)} {what}, expected 7")
-        arr = np.asarray(values, dtype=float)[order]
-        if not np.all(np.isfinite(arr)):
-            raise StopMessageError(f"stop trajectory {what} contain NaN or inf")
-        return arr
-
-    q = vec(first.positions, "positions", optional=False)
-    dq = vec(first.velocities, "velocities", optional=True)
-    ddq = vec(first.accelerations, "accelerations", optional=True)
-    t0 = stamp_to_s(first.time_from_start)
-    t1 = stamp_to_s(last.time_from_start)
-    stop_time_s = t1 - t0
-    if not (math.isfinite(stop_time_s) and stop_time_s > 0.0):
-        raise StopMessageError(f"stop trajectory duration must be positive, got {stop_time_s!r} s")
-    stamp_ns = stamp_to_ns(msg.header.stamp) + int(round(t0 * 1e9))
-    return stamp_ns, stop_time_s, q, dq, ddq
+def _deserialize_trajectory(data: bytes) -> JointTrajectory:
+    return deserialize_message(data, JointTrajectory)
 
 
 class LoopStats:
@@ -299,7 +259,8 @@ class SimNode(Node):
             if self.sim_time
             else None
         )
-        self.create_subscription(JointTrajectory, topics.STOP_TRAJECTORY, self._on_stop, reliable)
+        # raw: the supervisor's stops are read without deserializing their points (``stop_message``)
+        self.create_subscription(JointTrajectory, topics.STOP_TRAJECTORY, self._on_stop, reliable, raw=True)
         self.create_subscription(SafetyStatus, topics.SAFETY_STATUS, self._on_status, reliable)
         self.follow_override = p.speed_override
         # Approach 4: the executor's plan for the supervisor's candidates (``preview``), only when it follows
@@ -364,10 +325,10 @@ class SimNode(Node):
         }
 
     # ----- callbacks (ROS executor thread): never raise, only queue inputs --------------------------
-    def _on_stop(self, msg) -> None:
+    def _on_stop(self, data: bytes) -> None:
         arrived_ns = time.time_ns()
         try:
-            stop = parse_stop_message(msg)
+            stop = parse_stop_bytes(data, _deserialize_trajectory)
             self.inbox.append(("stop", stop))
             if not self.sim_time:  # the cycle began t_r before the stop's start (wall clock)
                 cycle_start_ns = stop[0] - int(round(self.override_delay_s * 1e9))  # stop[0]: start [ns]

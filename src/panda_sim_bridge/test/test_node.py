@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from panda_sim_bridge.node import StopMessageError, parse_stop_message, print_help
+from panda_sim_bridge.node import print_help
 
 
 def _sim_executable() -> str:
@@ -19,33 +19,6 @@ def test_help_lists_the_parameters(capsys: pytest.CaptureFixture) -> None:
     out = capsys.readouterr().out
     for name in ("task", "mode", "rate", "exit_on_done", "/joint_states", "/ssm/stop_trajectory"):
         assert name in out
-
-
-def test_parse_stop_message_reorders_joints_and_rejects_bad_ones() -> None:
-    from builtin_interfaces.msg import Duration
-    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
-
-    names = [f"panda_joint{i}" for i in range(7, 0, -1)]  # reversed order
-    msg = JointTrajectory(joint_names=names)
-    msg.header.stamp.sec, msg.header.stamp.nanosec = 12, 500_000_000
-    msg.points = [
-        JointTrajectoryPoint(positions=[float(i) for i in range(7)], velocities=[0.1] * 7, accelerations=[],
-                             time_from_start=Duration(sec=0, nanosec=0)),
-        JointTrajectoryPoint(positions=[float(i) for i in range(7)],
-                             time_from_start=Duration(sec=0, nanosec=300_000_000)),
-    ]  # fmt: skip
-    stamp_ns, t_s, q, dq, ddq = parse_stop_message(msg)
-    assert stamp_ns == 12_500_000_000 and t_s == pytest.approx(0.3)
-    assert list(q) == [6.0, 5.0, 4.0, 3.0, 2.0, 1.0, 0.0] and dq is not None and ddq is None
-    msg.points = []
-    with pytest.raises(StopMessageError, match="without points"):
-        parse_stop_message(msg)
-    msg.points = [JointTrajectoryPoint(positions=[0.0] * 7)]
-    with pytest.raises(StopMessageError, match="positive"):
-        parse_stop_message(msg)
-    msg.joint_names = ["a"] * 7
-    with pytest.raises(StopMessageError, match="names"):
-        parse_stop_message(msg)
 
 
 @pytest.mark.ros

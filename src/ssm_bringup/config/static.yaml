@@ -22,6 +22,7 @@ supervisor:
       xi_m: 0.0                   # xi = C + Z_d + Z_r: lab code csi = 0
       quadrature_nodes: 8         # proposed: Gauss-Legendre nodes of the S_s integrals, 4 + 4 split at t_s / 3 (README)
       v_h_arm_m_s: 3.2            # proposed (safety): arms and hands: the walkers' hand tips reach 3.2 m/s in arm swing (measured, README); ISO 13855 K = 2.0
+      arm_speed_allowance: true   # proposed (safety): arms and hands approach at v_h_arm_m_s (README); false: the paper's v_h for every part
       skeleton_age_allowance: true  # proposed (safety): the human may have moved for the skeleton age (README)
       valid_until_next_cycle: true  # proposed (safety): zones hold until the next cycle can stop the robot, ISO 13855 T (README); false: Table I
     capsules:

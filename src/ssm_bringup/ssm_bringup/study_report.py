@@ -188,8 +188,11 @@ def targets_section(results: dict) -> list[str]:
         lines.append(f"| Test {test}: ordering of the approaches for {LABELS[metric]} | {_yes(ok)}{note} |")
     for key, v in tg["approach3_exact"].items():
         test, metric = key.split(":")
+        # the value of the run's parameters (results of older runs lack it: Table I's 1.745 m, t_s,wc 0.40 s)
+        expected = v.get("expected", 0.40 if metric == "t_s_s" else 1.745)
+        unit = "s" if metric == "t_s_s" else "m"
         lines.append(
-            f"| Test {test}: Approach 3 {LABELS[metric]} = {'0.40 s' if metric == 't_s_s' else '1.745 m (1.75)'} "
+            f"| Test {test}: Approach 3 {LABELS[metric]} = {expected:.3f} {unit} "
             f"exactly | {_yes(v['ok'])} (mean {_f(v['mean'], digits=4)}, std {_f(v['std'], digits=4)}) |"
         )
     lines.append(f"| Zero contacts while the robot moves, every run | {_yes(tg['zero_contacts'])} |")
@@ -281,8 +284,9 @@ EXPLANATIONS = {
         "dimensions of the paths of Fig. 4 (not in the paper's text; human_tracker's paths.yaml documents the "
         "chosen ones), the walking speeds, and on the resume rule (the check must pass for 0.5 s with the robot "
         "at rest, then a 0.5 s re-timing ramp): each stop costs t_s + the time stopped + about 0.25 s. In "
-        "Approach 3 the robot can only move while the walker is beyond 1.745 m + 0.15 m from every robot "
-        "capsule, so its T-TIME is set by the length of the path's far part."
+        "Approach 3 the robot can only move while the walker's trunk (0.15 m) is beyond the static r_sz from every "
+        "robot capsule (1.745 m with Table I, 1.925 m with zones valid until the next cycle), so its T-TIME is "
+        "set by the length of the path's far part."
     ),
     "R_IDLE": (
         "**R-IDLE.** Share of T-TIME with ||dq|| < 0.05 rad/s, on the 1 kHz joint velocities: the same causes as "
@@ -399,7 +403,7 @@ def contact_explanation(results: dict) -> str:
     """Why a contact can happen with the zone model as configured (depends on the human allowances)."""
     params = next(iter(results["design"].get("parameters", {}).values()), {})
     age = bool(params.get("zones.skeleton_age_allowance", False))
-    arm = float(params.get("zones.v_h_arm_m_s", params.get("zones.v_h_m_s", 1.6)))
+    arm = _human_speeds_m_s(params)[1]
     covered = (
         "The check adds v (skeleton age) to every human capsule (`zones.skeleton_age_allowance`), so the age a "
         "is covered; "
@@ -409,7 +413,7 @@ def contact_explanation(results: dict) -> str:
     return (
         "Why a contact can happen with the zones of Table I: a check at t0 that passes sizes S_h for "
         "v_h (t_r + t_s(t0)) of human motion (arms: "
-        f"{arm} m/s, `zones.v_h_arm_m_s`). If the next check, at t0 + T (T = 50 ms, the supervisor period), "
+        f"{arm} m/s, `zones.arm_speed_allowance`, `zones.v_h_arm_m_s`). If the next check, at t0 + T (T = 50 ms, the supervisor period), "
         "finds the zone violated, its stop starts at t0 + T + t_r and ends at t0 + T + t_r + t_s(t0 + T). From "
         "the last passing check to rest the human can therefore move for T + a + t_r + t_s(t0 + T), a the age "
         "of the skeleton used, while the zone covered only t_r + t_s(t0). "
@@ -513,17 +517,25 @@ def choices(results: dict) -> list[str]:
     """The open choices, with the human allowances as configured."""
     params = next(iter(results["design"].get("parameters", {}).values()), {})
     extra = []
-    if params.get("zones.skeleton_age_allowance") or float(params.get("zones.v_h_arm_m_s", 1.6)) > float(
-        params.get("zones.v_h_m_s", 1.6)
-    ):
+    v_h, v_arm = _human_speeds_m_s(params)
+    if params.get("zones.skeleton_age_allowance") or v_arm > v_h:
         extra.append(
             "**Human allowances (project choice, stricter than the paper).** The check is distance < r_sz + r_h "
-            f"+ allowance with arm capsules approaching at {params.get('zones.v_h_arm_m_s')} m/s (ISO 13855 K) "
+            f"+ allowance with arm capsules approaching at {v_arm} m/s (ISO 13855 K) "
             f"and skeleton-age allowance {params.get('zones.skeleton_age_allowance')} (ssm_supervisor README); "
-            "the zones themselves are Table I's (Approach 3 keeps 1.745 m). `--set zones.v_h_arm_m_s=1.6 --set "
-            "zones.skeleton_age_allowance=false` gives the paper's check."
+            "the zones are sized as configured (Approach 3: 1.745 m with Table I, 1.925 m with zones valid until "
+            "the next cycle). `--check paper` gives the paper's check."
         )
     return CHOICES + extra
+
+
+def _human_speeds_m_s(params: dict) -> tuple[float, float]:
+    """(v_h, the arms' approach speed) of a flat parameter set (``zones.capsule_speed_m_s``); results of runs
+    before ``zones.arm_speed_allowance`` existed had it on."""
+    v_h = float(params.get("zones.v_h_m_s", 1.6))
+    if not params.get("zones.arm_speed_allowance", True):
+        return v_h, v_h
+    return v_h, max(float(params.get("zones.v_h_arm_m_s", v_h)), v_h)
 
 
 CHOICES = [

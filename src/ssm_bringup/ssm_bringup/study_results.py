@@ -284,13 +284,19 @@ def targets(tests: Mapping[str, dict], approach3_radius_m: float = 1.745) -> dic
         m = t["statistics"]["metrics"]
         if "3" in m["t_s_s"]["approaches"]:
             ts = m["t_s_s"]["approaches"]["3"]
-            exact[f"{name}:t_s_s"] = {"mean": ts["mean"], "std": ts["std"], "ok": _exactly(ts, 0.40)}
+            exact[f"{name}:t_s_s"] = {
+                "mean": ts["mean"],
+                "std": ts["std"],
+                "ok": _exactly(ts, 0.40),
+                "expected": 0.40,
+            }
             for k in range(1, 5):
                 r = m[f"r_sz{k}_m"]["approaches"]["3"]
                 exact[f"{name}:r_sz{k}_m"] = {
                     "mean": r["mean"],
                     "std": r["std"],
                     "ok": _exactly(r, approach3_radius_m),
+                    "expected": approach3_radius_m,
                 }
     contacts = {f"{name}:{a}": s["contacts"] for name, t in tests.items() for a, s in t["safety"].items()}
     return {

@@ -169,11 +169,14 @@ def from_ros_parameters(values: Mapping[str, Any]) -> SupervisorParams:
     return params
 
 
-# The safety choices of issue 13 switched off: the paper's check (zones of Table I over t_r, six capsules,
-# each frame on its own, t_s,wc fault stops, no stop from beyond the scaled limits). The study's "paper"
-# human model; the body-size limits have no paper setting (they only accept more adult bodies).
+# The safety choices of issues 10 and 13 switched off: the paper's check (zones of Table I over t_r, one
+# human speed v_h for every part, no allowance for the skeleton's age, six capsules, each frame on its own,
+# t_s,wc fault stops, no stop from beyond the scaled limits). The study's "paper" human model; the body-size
+# limits have no paper setting (they only accept more adult bodies).
 PAPER_CHECK: dict[str, Any] = {
     "zones.valid_until_next_cycle": False,
+    "zones.arm_speed_allowance": False,
+    "zones.skeleton_age_allowance": False,
     "capsules.hands": False,
     "tracking.enabled": False,
     "stop_time.plan_fault_stops": False,

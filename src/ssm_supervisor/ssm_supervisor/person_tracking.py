@@ -225,9 +225,9 @@ def _emit(state: PeopleTracks, parts: BodyParts, t0, capsules: CapsuleParams, tr
             if not options:
                 unbounded.append(HUMAN_CAPSULE_NAMES[p])
                 continue
-            seg, r, stamp = min(options, key=lambda o: o[1] + speed[p] * (t0 - o[2]))
+            r, stamp, part, end = min(options, key=lambda o: o[0] + speed[p] * (t0 - o[1]))
             bounded += int(stamp < state.frame_stamp_s or r != radii[p])
-            segs.append(seg)
+            segs.append(tr.segments_m[p] if end is None else tr.segments_m[part, end][None].repeat(2, axis=0))
             rad.append(r)
             seen.append(stamp)
             names.append(HUMAN_CAPSULE_NAMES[p])
@@ -274,12 +274,14 @@ class _Lengths:
 
 
 def _bounds(tr: Track, p: int, age: np.ndarray, lengths: _Lengths, hold: float) -> list:
-    """(segment (2, 3), radius, seen stamp) of every bound of part ``p``: the part as last seen (within the
-    hold time) and the reach envelopes around its fresh anchors (module docstring)."""
+    """(radius, seen stamp, part, end) of every bound of part ``p``: the part as last seen (within the hold
+    time; part ``p``, end None: its segment) and the reach envelopes around its fresh anchors (the point
+    ``segments_m[part, end]`` as a zero-length segment; module docstring). Only the bound ``_emit`` keeps is
+    built into a segment."""
     r_p = lengths.radii[p]
     out = []
     if age[p] <= hold:
-        out.append((tr.segments_m[p], r_p, float(tr.seen_s[p])))
+        out.append((r_p, float(tr.seen_s[p]), p, None))
     anchors = [
         (part, end, lengths.reach[p] + (lengths.neck_offset[part] if shifted else 0.0))
         for part, end, shifted in NECK_ANCHORS
@@ -288,6 +290,5 @@ def _bounds(tr: Track, p: int, age: np.ndarray, lengths: _Lengths, hold: float) 
     anchors += [(part, end, lengths.elbow_reach[p]) for part, end in ELBOW_ANCHORS.get(p, ()) if part != p]
     for part, end, reach in anchors:
         if age[part] <= hold:
-            point = tr.segments_m[part, end]
-            out.append((np.stack([point, point]), reach + r_p, float(tr.seen_s[part])))
+            out.append((reach + r_p, float(tr.seen_s[part]), part, end))
     return out

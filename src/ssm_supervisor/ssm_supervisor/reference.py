@@ -18,6 +18,7 @@ from fluency_logger.cdr_arrays import decode_trajectory
 from ssm_supervisor.quintic import quintic_coefficients
 
 TIME_TOLERANCE_S = 1e-9  # a time this close outside the window counts as its end point
+_POWERS = np.arange(6)  # exponents of tau in the quintic's basis
 
 
 class ReferenceWindowError(ValueError):
@@ -82,13 +83,10 @@ class ReferenceWindow:
                 f"time {t:.6f} s is outside the reference window [{self.start_s:.6f}, {self.end_s:.6f}] s"
             )
         t = min(max(t, self.start_s), self.end_s)
-        i = int(np.clip(np.searchsorted(self.times_s, t, side="right") - 1, 0, self.times_s.shape[0] - 2))
-        h = float(self.times_s[i + 1] - self.times_s[i])
-        c = quintic_coefficients(
-            self.q[i], self.dq[i], self.ddq[i], self.q[i + 1], self.dq[i + 1], self.ddq[i + 1], h
-        )
+        i = min(max(int(np.searchsorted(self.times_s, t, side="right")) - 1, 0), self.times_s.shape[0] - 2)
+        c = self._coefficients(i)
         tau = t - float(self.times_s[i])
-        p = tau ** np.arange(6)  # 1, tau, ..., tau^5
+        p = tau**_POWERS  # 1, tau, ..., tau^5
         basis = np.array(
             [
                 p,
@@ -98,6 +96,18 @@ class ReferenceWindow:
         )
         q, dq, ddq = basis @ c  # (3, n_joints): position and its first two derivatives
         return q, dq, ddq
+
+    def _coefficients(self, i: int) -> np.ndarray:
+        """The quintic of samples i and i + 1 (``quintic_coefficients``), computed once per window: a cycle
+        asks for several times in the same interval (t0 + t_r, the lead's nodes, t0 + lead)."""
+        cache = self.__dict__.setdefault("_quintics", {})  # frozen dataclass: not a field, never compared
+        c = cache.get(i)
+        if c is None:
+            h = float(self.times_s[i + 1] - self.times_s[i])
+            c = cache[i] = quintic_coefficients(
+                self.q[i], self.dq[i], self.ddq[i], self.q[i + 1], self.dq[i + 1], self.ddq[i + 1], h
+            )
+        return c
 
 
 def window_from_cdr(data: bytes, joint_names) -> ReferenceWindow:

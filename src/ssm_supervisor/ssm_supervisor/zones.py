@@ -80,14 +80,17 @@ class ZoneParams:
     xi_m: float
     quadrature_nodes: int
     v_h_arm_m_s: float  # approach speed of the arm capsules (human allowance, ``human_allowance_m``)
+    arm_speed_allowance: bool  # arms and hands approach at v_h_arm_m_s (False: the paper's one v_h)
     skeleton_age_allowance: bool  # the human may have moved for the skeleton's age (``human_allowance_m``)
     valid_until_next_cycle: bool  # zones cover the time to the next decision (module docstring)
 
 
 def capsule_speed_m_s(params: ZoneParams, capsule_names) -> np.ndarray:
-    """Approach speed bound of each human capsule (m,): v_h,arm for arms and hands, v_h for the others."""
+    """Approach speed bound of each human capsule (m,): v_h,arm for arms and hands, v_h for the others; v_h
+    for every capsule without ``arm_speed_allowance`` (the paper, section 2.1: one human speed)."""
     arm = np.array([name in ARM_SPEED_CAPSULES for name in capsule_names], dtype=bool)
-    return np.where(arm, max(params.v_h_arm_m_s, params.v_h_m_s), params.v_h_m_s)
+    v_arm = max(params.v_h_arm_m_s, params.v_h_m_s) if params.arm_speed_allowance else params.v_h_m_s
+    return np.where(arm, v_arm, params.v_h_m_s)
 
 
 @functools.lru_cache(maxsize=64)
@@ -105,8 +108,8 @@ def human_allowance_m(
 
     Table I's S_h = v_h (t_r + t_s) assumes every body part approaches at v_h = 1.6 m/s. The arms do not:
     a swinging wrist of a walker reaches about 2.5 m/s (README), and ISO 13855 takes K = 2000 mm/s for hands
-    and arms. For an arm or hand capsule the allowance is (v_h,arm - v_h)(L + t_s), L the lead time of the
-    zones (t_r, or T + t_r when they hold until the next cycle); with ``skeleton_age_allowance`` every capsule
+    and arms. For an arm or hand capsule the allowance is (v_h,arm - v_h)(L + t_s) (with
+    ``arm_speed_allowance``; without it v_h,arm = v_h, the paper), L the lead time of the zones (t_r, or T + t_r when they hold until the next cycle); with ``skeleton_age_allowance`` every capsule
     also gets v (age), the distance it may have moved since the camera frame it was seen in (ISO 13855 counts
     the detection time in the overall stopping time). ``age_s`` is one age for all, or one per capsule
     (capsules held by the tracker are older). Both leave the zones of Table I as they are and act on the

@@ -11,7 +11,7 @@ from ssm_supervisor.zones import ZoneParams, human_allowance_m
 
 def params(**kw) -> ZoneParams:
     base = dict(v_h_m_s=1.6, v_r_m_s=2.0, xi_m=0.0, quadrature_nodes=8, v_h_arm_m_s=2.0,
-                skeleton_age_allowance=True, valid_until_next_cycle=True)  # fmt: skip
+                arm_speed_allowance=True, skeleton_age_allowance=True, valid_until_next_cycle=True)  # fmt: skip
     return ZoneParams(**{**base, **kw})
 
 
@@ -31,6 +31,19 @@ def test_each_capsule_grows_by_its_own_age() -> None:
 def test_paper_setting_gives_no_allowance() -> None:
     paper = params(v_h_arm_m_s=1.6, skeleton_age_allowance=False)
     assert np.all(human_allowance_m(paper, HUMAN_CAPSULE_NAMES, 0.05, 0.4, 0.03) == 0.0)
+    # the switch alone: arms at v_h whatever v_h_arm_m_s says (params.PAPER_CHECK)
+    switched = params(arm_speed_allowance=False, skeleton_age_allowance=False)
+    assert np.all(human_allowance_m(switched, HUMAN_CAPSULE_NAMES, 0.05, 0.4, 0.03) == 0.0)
+
+
+def test_the_paper_check_has_the_papers_human_model() -> None:
+    """``--check paper`` (params.PAPER_CHECK) on the packaged file: one speed v_h for every part and no
+    allowance at all, only Table I's zones."""
+    from ssm_supervisor.params import PAPER_CHECK, bringup_config_file, load_params, with_values
+
+    paper = with_values(load_params(bringup_config_file("optimal.yaml")), PAPER_CHECK)
+    a = human_allowance_m(paper.zones, HUMAN_CAPSULE_NAMES, 0.05, 0.4, 0.03)
+    assert np.all(a == 0.0)
 
 
 def test_unknown_or_negative_age_adds_nothing() -> None:

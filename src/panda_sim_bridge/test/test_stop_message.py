@@ -1,0 +1,79 @@
+"""Reading the supervisor's stop trajectory: the fast raw path and the field-by-field path agree."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from builtin_interfaces.msg import Duration
+from rclpy.serialization import deserialize_message, serialize_message
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from fluency_logger.cdr_arrays import TrajectoryEncoder, durations_ns
+from panda_sim_bridge.stop_message import StopMessageError, parse_stop_bytes, parse_stop_message
+from ssm_supervisor.robot_model import JOINT_NAMES
+
+
+def _deserialize(data: bytes) -> JointTrajectory:
+    return deserialize_message(data, JointTrajectory)
+
+
+def _stop_bytes(names, n: int = 81, t_s: float = 0.4, seed: int = 0) -> bytes:
+    rng = np.random.default_rng(seed)
+    times = np.linspace(0.0, t_s, n)
+    q, dq, ddq = (rng.normal(size=(n, len(names))) for _ in range(3))
+    return TrajectoryEncoder(names, "panda_link0").encode(12_345_678_901, durations_ns(times), q, dq, ddq)
+
+
+def test_parse_stop_message_reorders_joints_and_rejects_bad_ones() -> None:
+    names = [f"panda_joint{i}" for i in range(7, 0, -1)]  # reversed order
+    msg = JointTrajectory(joint_names=names)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 12, 500_000_000
+    msg.points = [
+        JointTrajectoryPoint(positions=[float(i) for i in range(7)], velocities=[0.1] * 7, accelerations=[],
+                             time_from_start=Duration(sec=0, nanosec=0)),
+        JointTrajectoryPoint(positions=[float(i) for i in range(7)],
+                             time_from_start=Duration(sec=0, nanosec=300_000_000)),
+    ]  # fmt: skip
+    stamp_ns, t_s, q, dq, ddq = parse_stop_message(msg)
+    assert stamp_ns == 12_500_000_000 and t_s == pytest.approx(0.3)
+    assert list(q) == [6.0, 5.0, 4.0, 3.0, 2.0, 1.0, 0.0] and dq is not None and ddq is None
+    # the same message serialized: not the fast layout (no accelerations), read field by field
+    assert parse_stop_bytes(serialize_message(msg), _deserialize)[:2] == (stamp_ns, t_s)
+    msg.points = []
+    with pytest.raises(StopMessageError, match="without points"):
+        parse_stop_message(msg)
+    msg.points = [JointTrajectoryPoint(positions=[0.0] * 7)]
+    with pytest.raises(StopMessageError, match="positive"):
+        parse_stop_message(msg)
+    msg.joint_names = ["a"] * 7
+    with pytest.raises(StopMessageError, match="names"):
+        parse_stop_message(msg)
+
+
+@pytest.mark.parametrize("names", [list(JOINT_NAMES), list(reversed(JOINT_NAMES))])
+def test_the_raw_reader_gives_what_the_message_gives(names) -> None:
+    data = _stop_bytes(names)
+    fast = parse_stop_bytes(data, _deserialize)
+    slow = parse_stop_message(_deserialize(data))
+    assert fast[:2] == slow[:2]
+    for a, b in zip(fast[2:], slow[2:], strict=True):
+        assert np.array_equal(a, b)
+
+
+def test_the_raw_reader_refuses_what_the_message_path_refuses() -> None:
+    with pytest.raises(StopMessageError, match="names"):
+        parse_stop_bytes(_stop_bytes(["a", "b", "c", "d", "e", "f", "g"]), _deserialize)
+    with pytest.raises(StopMessageError, match="positive"):
+        parse_stop_bytes(_stop_bytes(list(JOINT_NAMES), n=1), _deserialize)
+    with pytest.raises(StopMessageError, match="without points"):
+        parse_stop_bytes(_stop_bytes(list(JOINT_NAMES), n=0), _deserialize)
+    bad = JointTrajectory(joint_names=list(JOINT_NAMES))
+    bad.points = [JointTrajectoryPoint(positions=[np.nan] * 7, velocities=[0.0] * 7, accelerations=[0.0] * 7,
+                                       time_from_start=Duration(sec=0, nanosec=0)),
+                  JointTrajectoryPoint(positions=[0.0] * 7, velocities=[0.0] * 7, accelerations=[0.0] * 7,
+                                       time_from_start=Duration(sec=0, nanosec=100_000_000))]  # fmt: skip
+    with pytest.raises(StopMessageError, match="NaN"):
+        parse_stop_bytes(serialize_message(bad), _deserialize)
+    # truncated: neither reader takes it (the node then stops at once with t_s,wc)
+    with pytest.raises(RuntimeError, match="deserialize"):
+        parse_stop_bytes(_stop_bytes(list(JOINT_NAMES))[:200], _deserialize)
