@@ -44,6 +44,7 @@ from trajectory_msgs.msg import JointTrajectory
 from fluency_logger.cdr import stamp_ns as header_stamp_ns
 from fluency_logger.cdr_arrays import JointStateEncoder, TrajectoryEncoder, durations_ns
 from fluency_logger.node_main import run_node
+from fluency_logger.realtime import raise_dds_threads
 from fluency_logger.ros_time import ns_to_sec_nanosec, stamp_to_ns
 from panda_sim_bridge import lockstep as ls
 from panda_sim_bridge.arm import ArmConfig
@@ -393,8 +394,10 @@ class SimNode(Node):
                 sim.push_stop(StopRequest(sim.time_s, self.stop_time_wc_s, source="malformed"))
 
     def _set_realtime_priority(self) -> None:
-        """SCHED_FIFO for the loop thread in real-time runs (libfranka also asks for a realtime priority);
-        the thread sleeps most of each period, and the kernel's RT throttling caps it in any case."""
+        """SCHED_FIFO for the loop thread in real-time runs (libfranka also asks for a realtime priority), one
+        step lower for the ROS thread and two for the DDS threads that deliver the stops
+        (``fluency_logger.realtime``); the threads sleep most of each period, and the kernel's RT throttling
+        caps them in any case."""
         priority = self.p.realtime_priority
         if self.sim_time or priority <= 0 or not hasattr(os, "sched_setscheduler"):
             return
@@ -405,6 +408,14 @@ class SimNode(Node):
             self.get_logger().info(f"1 kHz thread: SCHED_FIFO priority {priority}")
         except OSError as exc:
             self.get_logger().warning(f"no realtime priority for the 1 kHz thread ({exc}); timing may suffer")
+            return
+        # the DDS threads below the ROS thread they hand the stops to (fluency_logger.realtime)
+        dds_priority = max(priority - 2, 1)
+        try:
+            n = raise_dds_threads(dds_priority)
+            self.get_logger().info(f"{n} Fast DDS message threads: SCHED_FIFO priority {dds_priority}")
+        except OSError as exc:
+            self.get_logger().warning(f"no realtime priority for the DDS threads ({exc}); timing may suffer")
 
     def _loop(self) -> None:
         try:

@@ -48,6 +48,7 @@ from fluency_logger import ros_time
 from fluency_logger.cdr import CdrError, stamp_ns
 from fluency_logger.cdr_arrays import TrajectoryEncoder, durations_ns
 from fluency_logger.node_main import run_node
+from fluency_logger.realtime import raise_dds_threads
 from fluency_logger.ros_time import stamp_to_s
 from ssm_supervisor import input_checks, path_preview_msg, topics
 from ssm_supervisor.capsule_markers import capsule_cylinder
@@ -339,8 +340,10 @@ class SupervisorNode(Node):
         return every
 
     def _set_realtime_priority(self) -> None:
-        """SCHED_FIFO for this thread (the executor's, which runs the cycle) where the OS allows it; a log
-        line either way. The cycle sleeps between its 20 Hz timer calls, so it cannot starve the machine."""
+        """SCHED_FIFO for this thread (the executor's, which runs the cycle) where the OS allows it, and one
+        step lower for the DDS threads that deliver the inputs and send the stop (``fluency_logger.realtime``);
+        a log line either way. The cycle sleeps between its 20 Hz timer calls, so it cannot starve the
+        machine."""
         name, default, text = REALTIME_PRIORITY_PARAMETER
         priority = self.declare_parameter(name, default, ParameterDescriptor(description=text)).value
         if not isinstance(priority, int) or not 0 <= priority <= 99:
@@ -352,6 +355,16 @@ class SupervisorNode(Node):
             self.get_logger().info(f"cycle thread: SCHED_FIFO priority {priority}")
         except OSError as exc:
             self.get_logger().warning(f"no realtime priority for the cycle ({exc}): the normal scheduler")
+            return
+        # the DDS threads below the cycle: they hand it its inputs (fluency_logger.realtime)
+        dds_priority = max(priority - 1, 1)
+        try:
+            n = raise_dds_threads(dds_priority)
+            self.get_logger().info(f"{n} Fast DDS message threads: SCHED_FIFO priority {dds_priority}")
+        except OSError as exc:
+            self.get_logger().warning(
+                f"no realtime priority for the DDS threads ({exc}): the normal scheduler"
+            )
 
     # ----- parameters ---------------------------------------------------------------------------------
     def _declare_and_read_parameters(self, file_given: bool):

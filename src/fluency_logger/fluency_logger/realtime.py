@@ -1,0 +1,63 @@
+"""Real-time priorities for the DDS threads on the path of the cell's messages (issue 16, "stops on time
+under load"); pure: no rclpy.
+
+The supervisor's cycle thread and the simulated robot's 1 kHz and ROS threads run SCHED_FIFO where the OS
+allows it. A message between them also passes through the middleware's own threads, which run under the
+normal scheduler: Fast DDS receives shared-memory and UDP traffic in ``dds.shm.<port>`` and
+``dds.udp.<port>`` threads and runs the reliable protocol (heartbeats, acknowledgements, retransmissions)
+in ``dds.ev.<n>``. Under the normal scheduler a busy machine delays them by milliseconds, and a stop or a
+joint state waits with them. Measured with ``bench/cell.py``'s latency part (30 violations each, this
+2-vCPU machine): cycle start -> stop at the robot p50 7.1-7.7 / p99 9.3-12 ms with those threads under the
+normal scheduler, 4.4-4.5 / 5.3-6.4 ms with them at SCHED_FIFO (idle, and under two busy loops).
+
+The threads block on their sockets and shared-memory ports between messages, so a realtime priority
+cannot starve the machine (and the kernel's RT throttling caps RT threads in any case).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterable
+from pathlib import Path
+
+DDS_THREAD_PREFIXES = ("dds.shm.", "dds.udp.", "dds.ev.")  # Fast DDS receive (shared memory, UDP) and events
+DDS_THREADS_LEFT = ("dds.shm.wdog",)  # Fast DDS's shared-memory watchdog: housekeeping, not on a message path
+
+
+def process_threads(task_dir: Path = Path("/proc/self/task")) -> list[tuple[int, str]]:
+    """(thread id, name) of every thread of this process (Linux ``/proc``); empty where there is none."""
+    threads = []
+    for entry in sorted(task_dir.iterdir()) if task_dir.is_dir() else ():
+        try:
+            threads.append((int(entry.name), (entry / "comm").read_text().strip()))
+        except (OSError, ValueError):  # the thread ended meanwhile
+            continue
+    return threads
+
+
+def dds_threads(threads: Iterable[tuple[int, str]]) -> list[int]:
+    """The ids of the Fast DDS threads that carry messages (module docstring) among (id, name) pairs."""
+    return [
+        tid
+        for tid, name in threads
+        if name.startswith(DDS_THREAD_PREFIXES) and not name.startswith(DDS_THREADS_LEFT)
+    ]
+
+
+def raise_to_fifo(tids: Iterable[int], priority: int, setter: Callable | None = None) -> int:
+    """SCHED_FIFO ``priority`` for each thread id; how many were raised. OSError when the OS refuses
+    (no privilege): the caller logs it and the threads keep the normal scheduler."""
+    setter = setter or os.sched_setscheduler
+    raised = 0
+    for tid in tids:
+        try:
+            setter(tid, os.SCHED_FIFO, os.sched_param(priority))
+        except ProcessLookupError:  # the thread ended meanwhile
+            continue
+        raised += 1
+    return raised
+
+
+def raise_dds_threads(priority: int, task_dir: Path = Path("/proc/self/task")) -> int:
+    """SCHED_FIFO ``priority`` for this process's Fast DDS message threads (``dds_threads``); how many."""
+    return raise_to_fifo(dds_threads(process_threads(task_dir)), priority)
