@@ -6,9 +6,11 @@ allows it. A message between them also passes through the middleware's own threa
 normal scheduler: Fast DDS receives shared-memory and UDP traffic in ``dds.shm.<port>`` and
 ``dds.udp.<port>`` threads and runs the reliable protocol (heartbeats, acknowledgements, retransmissions)
 in ``dds.ev.<n>``. Under the normal scheduler a busy machine delays them by milliseconds, and a stop or a
-joint state waits with them. Measured with ``bench/cell.py``'s latency part (30 violations each, this
-2-vCPU machine): cycle start -> stop at the robot p50 7.1-7.7 / p99 9.3-12 ms with those threads under the
-normal scheduler, 4.4-4.5 / 5.3-6.4 ms with them at SCHED_FIFO (idle, and under two busy loops).
+joint state waits with them. Measured with ``bench/cell.py``'s latency part on this 2-vCPU virtual machine
+(30 violations per run, several runs on one day): cycle start -> stop at the robot p99 9.3-15.3 ms idle and
+9.3-11.6 ms under two busy loops with those threads under the normal scheduler (and once a 56 ms stop,
+when they were starved), 6.2-11.8 ms and 5.3-9.0 ms with them at SCHED_FIFO; the stop then reaches the
+robot about 0.3 ms after it left the cycle (ssm_bringup README, "Cell benchmark").
 
 The threads block on their sockets and shared-memory ports between messages, so a realtime priority
 cannot starve the machine (and the kernel's RT throttling caps RT threads in any case).
