@@ -63,3 +63,13 @@ def raise_to_fifo(tids: Iterable[int], priority: int, setter: Callable | None = 
 def raise_dds_threads(priority: int, task_dir: Path = Path("/proc/self/task")) -> int:
     """SCHED_FIFO ``priority`` for this process's Fast DDS message threads (``dds_threads``); how many."""
     return raise_to_fifo(dds_threads(process_threads(task_dir)), priority)
+
+
+def raise_dds_threads_logged(priority: int, logger) -> None:
+    """``raise_dds_threads`` with one line on ``logger`` (a node's: ``info``, ``warning``) either way; a
+    refusal leaves the threads under the normal scheduler."""
+    try:
+        n = raise_dds_threads(priority)
+        logger.info(f"{n} Fast DDS message threads: SCHED_FIFO priority {priority}")
+    except OSError as exc:
+        logger.warning(f"no realtime priority for the DDS threads ({exc}): the normal scheduler")

@@ -6,7 +6,7 @@ import os
 
 import pytest
 
-from fluency_logger.realtime import dds_threads, process_threads, raise_to_fifo
+from fluency_logger.realtime import dds_threads, process_threads, raise_dds_threads_logged, raise_to_fifo
 
 
 def test_the_message_threads_of_fast_dds_are_chosen(tmp_path) -> None:
@@ -41,3 +41,32 @@ def test_a_refusal_is_an_error_and_an_ended_thread_is_skipped() -> None:
 
     with pytest.raises(OSError):
         raise_to_fifo([1], 18, refuse)
+
+
+def test_the_logged_raise_says_what_happened(monkeypatch) -> None:
+    import fluency_logger.realtime as rt
+
+    lines = []
+
+    class Logger:
+        def info(self, text):
+            lines.append(("info", text))
+
+        def warning(self, text):
+            lines.append(("warning", text))
+
+    monkeypatch.setattr(rt, "raise_dds_threads", lambda priority: 6)
+    raise_dds_threads_logged(18, Logger())
+
+    def refuse(priority):
+        raise PermissionError(1, "Operation not permitted")
+
+    monkeypatch.setattr(rt, "raise_dds_threads", refuse)
+    raise_dds_threads_logged(18, Logger())
+    assert lines == [
+        ("info", "6 Fast DDS message threads: SCHED_FIFO priority 18"),
+        (
+            "warning",
+            "no realtime priority for the DDS threads ([Errno 1] Operation not permitted): the normal scheduler",
+        ),
+    ]

@@ -44,7 +44,7 @@ from trajectory_msgs.msg import JointTrajectory
 from fluency_logger.cdr import stamp_ns as header_stamp_ns
 from fluency_logger.cdr_arrays import JointStateEncoder, TrajectoryEncoder, durations_ns
 from fluency_logger.node_main import run_node
-from fluency_logger.realtime import raise_dds_threads
+from fluency_logger.realtime import raise_dds_threads_logged
 from fluency_logger.ros_time import ns_to_sec_nanosec, stamp_to_ns
 from panda_sim_bridge import lockstep as ls
 from panda_sim_bridge.arm import ArmConfig
@@ -411,11 +411,7 @@ class SimNode(Node):
             return
         # the DDS threads below the ROS thread they hand the stops to (fluency_logger.realtime)
         dds_priority = max(priority - 2, 1)
-        try:
-            n = raise_dds_threads(dds_priority)
-            self.get_logger().info(f"{n} Fast DDS message threads: SCHED_FIFO priority {dds_priority}")
-        except OSError as exc:
-            self.get_logger().warning(f"no realtime priority for the DDS threads ({exc}); timing may suffer")
+        raise_dds_threads_logged(dds_priority, self.get_logger())
 
     def _loop(self) -> None:
         try:

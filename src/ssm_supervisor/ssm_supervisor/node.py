@@ -48,7 +48,7 @@ from fluency_logger import ros_time
 from fluency_logger.cdr import CdrError, stamp_ns
 from fluency_logger.cdr_arrays import TrajectoryEncoder, durations_ns
 from fluency_logger.node_main import run_node
-from fluency_logger.realtime import raise_dds_threads
+from fluency_logger.realtime import raise_dds_threads_logged
 from fluency_logger.ros_time import stamp_to_s
 from ssm_supervisor import input_checks, path_preview_msg, topics
 from ssm_supervisor.capsule_markers import capsule_cylinder
@@ -358,13 +358,7 @@ class SupervisorNode(Node):
             return
         # the DDS threads below the cycle: they hand it its inputs (fluency_logger.realtime)
         dds_priority = max(priority - 1, 1)
-        try:
-            n = raise_dds_threads(dds_priority)
-            self.get_logger().info(f"{n} Fast DDS message threads: SCHED_FIFO priority {dds_priority}")
-        except OSError as exc:
-            self.get_logger().warning(
-                f"no realtime priority for the DDS threads ({exc}): the normal scheduler"
-            )
+        raise_dds_threads_logged(dds_priority, self.get_logger())
 
     # ----- parameters ---------------------------------------------------------------------------------
     def _declare_and_read_parameters(self, file_given: bool):

@@ -109,8 +109,9 @@ def human_allowance_m(
     Table I's S_h = v_h (t_r + t_s) assumes every body part approaches at v_h = 1.6 m/s. The arms do not:
     a swinging wrist of a walker reaches about 2.5 m/s (README), and ISO 13855 takes K = 2000 mm/s for hands
     and arms. For an arm or hand capsule the allowance is (v_h,arm - v_h)(L + t_s) (with
-    ``arm_speed_allowance``; without it v_h,arm = v_h, the paper), L the lead time of the zones (t_r, or T + t_r when they hold until the next cycle); with ``skeleton_age_allowance`` every capsule
-    also gets v (age), the distance it may have moved since the camera frame it was seen in (ISO 13855 counts
+    ``arm_speed_allowance``; without it v_h,arm = v_h, the paper), L the lead time of the zones (t_r, or
+    T + t_r when they hold until the next cycle); with ``skeleton_age_allowance`` every capsule also gets
+    v (age), the distance it may have moved since the camera frame it was seen in (ISO 13855 counts
     the detection time in the overall stopping time). ``age_s`` is one age for all, or one per capsule
     (capsules held by the tracker are older). Both leave the zones of Table I as they are and act on the
     human side of the check.
