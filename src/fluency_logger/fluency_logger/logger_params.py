@@ -87,7 +87,9 @@ class ReplayParams:
     loop: bool = param("start again at the end")
     start_delay_s: float = param("wait before the first message, for subscribers to match [s]")
     wait_subscribers: int = param("also wait until every publisher has this many subscribers (0 = no wait)")
-    wait_timeout_s: float = param("longest wait for wait_subscribers [s]")
+    wait_timeout_s: float = param(
+        "longest wait for wait_subscribers, and at the end for the acknowledgements of the reliable topics [s]"
+    )
     qos_depth: int = param("publisher queue depth (messages)")
     follow_clock: bool = param(
         "with use_sim_time: publish each message when the node clock (a live cell's /clock) reaches its "

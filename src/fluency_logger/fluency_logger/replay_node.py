@@ -25,7 +25,9 @@ fresh sim-time cell arrive at the same cell times), ``wait_subscribers`` (0: als
 topics with the usual ``--ros-args -r /from:=/to`` (it applies to the replay's publishers) or the ``remap``
 parameter (``["/from:/to"]``; ``:=`` does not parse inside a parameter value). A missing or invalid
 parameter, or a bag that cannot be read: one line, exit status 2. Errors while publishing are logged and
-counted, never raised.
+counted, never raised. At the end the node stays until the subscribers of the reliable topics have
+acknowledged every sample (at most ``wait_timeout_s``): exiting at once lost the last samples of a subscriber
+on a loaded machine (``make test-load``).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ import sys
 import threading
 import time
 
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
@@ -147,6 +150,19 @@ class ReplayNode(Node):
             if self.errors <= 5:
                 self.get_logger().error(f"publishing {message.topic} failed: {err}")
 
+    def wait_for_acks(self, timeout_s: float) -> None:
+        """Stay until the subscribers of the reliable topics acknowledged every sample published (at most
+        ``timeout_s`` in all): a replay that exits at once takes its unacknowledged samples with it, and a
+        subscriber on a loaded machine then misses the last ones."""
+        deadline = time.monotonic() + timeout_s
+        pending = []
+        for topic, publisher in self.publishers_by_topic.items():
+            remaining_ns = max(int((deadline - time.monotonic()) * 1e9), 0)
+            if not publisher.wait_for_all_acked(Duration(nanoseconds=remaining_ns)):
+                pending.append(topic)
+        if pending:
+            self.get_logger().warning(f"not acknowledged within {timeout_s:.1f} s: {pending}")
+
     def publish_clock_at(self, t_ns: int) -> None:
         msg = self.clock_type()
         msg.clock.sec, msg.clock.nanosec = ns_to_sec_nanosec(t_ns)
@@ -229,6 +245,8 @@ def main(args=None) -> int:
                 break
             executor.spin_once(timeout_sec=0.05)
         node.play(stop, lambda timeout_s: executor.spin_once(timeout_sec=timeout_s))
+        if not stop.is_set():
+            node.wait_for_acks(node.wait_timeout_s)
 
     return run_node_until_signal(
         "replay",

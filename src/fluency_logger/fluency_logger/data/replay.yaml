@@ -12,6 +12,6 @@ replay:
     loop: false                  # play once
     start_delay_s: 0.5           # proposed: for subscribers to match before the first message
     wait_subscribers: 0          # no wait for subscribers
-    wait_timeout_s: 10.0         # proposed: longest wait for wait_subscribers
+    wait_timeout_s: 10.0         # proposed: longest wait for wait_subscribers, and at the end for the acknowledgements
     qos_depth: 100               # proposed: 0.1 s of /joint_states at 1 kHz
     follow_clock: false          # wall-clock playback
