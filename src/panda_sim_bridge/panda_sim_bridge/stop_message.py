@@ -20,7 +20,7 @@ import numpy as np
 
 from fluency_logger.cdr import CdrError
 from fluency_logger.cdr_arrays import decode_trajectory
-from fluency_logger.ros_time import stamp_to_ns, stamp_to_s
+from fluency_logger.ros_time import NS_PER_S, stamp_to_ns, stamp_to_s
 from ssm_supervisor.robot_model import JOINT_NAMES
 
 StopFields = tuple[int, float, np.ndarray, "np.ndarray | None", "np.ndarray | None"]
@@ -46,7 +46,7 @@ def parse_stop_bytes(data: bytes, deserialize: Callable[[bytes], object]) -> Sto
     ]
     t0 = float(d[0, 0]) + float(d[0, 1]) * 1e-9
     t1 = float(d[-1, 0]) + float(d[-1, 1]) * 1e-9
-    return _fields(sec * 1_000_000_000 + nanosec, t0, t1, *first)
+    return _fields(sec * NS_PER_S + nanosec, t0, t1, *first)
 
 
 def parse_stop_message(msg) -> StopFields:
@@ -60,8 +60,6 @@ def parse_stop_message(msg) -> StopFields:
     def vec(values, what: str, optional: bool) -> np.ndarray | None:
         if len(values) == 0 and optional:
             return None
-        if len(values) != 7:
-            raise StopMessageError(f"stop trajectory first point has {len(values)} {what}, expected 7")
         return _vector(values, order, what)
 
     q = vec(first.positions, "positions", optional=False)
