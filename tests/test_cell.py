@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from fluency_logger.bag_reader import iter_raw_messages, read_bag
+from fluency_logger.cdr import stamp_ns
 from fluency_logger.metrics import compute_metrics
 from ssm_bringup.cell import CellOptions
 from ssm_bringup.launcher import EXIT_OK, run_cell
@@ -59,8 +60,6 @@ def cell(tmp_path: Path, name: str, time_limit_s: float = 240.0, **options):
 def lost_messages(bag_dir: Path) -> dict[str, int]:
     """Messages missing from the periodic topics of a bag (nothing recorded may be lost, however loaded
     the machine: the sim-time lockstep waits for the recorder)."""
-    from fluency_logger.cdr import stamp_ns
-
     lost = {}
     for topic, period_s in PERIODIC_TOPICS_S.items():
         stamps_ns = [t for m in iter_raw_messages(bag_dir, [topic]) if (t := stamp_ns(m.data)) is not None]
@@ -68,6 +67,13 @@ def lost_messages(bag_dir: Path) -> dict[str, int]:
         steps = np.diff(np.round(stamps_s / period_s).astype(np.int64))
         lost[topic] = int((steps[steps > 1] - 1).sum())
     return {topic: n for topic, n in lost.items() if n}
+
+
+def stop_times_s(arrays, until_s: float) -> list[float]:
+    """Sim times of the supervisor's cycles up to ``until_s`` that requested a stop."""
+    t_s = np.asarray(arrays.safety.t_s)
+    stop = np.asarray(arrays.safety.stop_requested, dtype=bool) & (t_s <= until_s)
+    return t_s[stop].tolist()
 
 
 def decoded_field(bag_dir: Path, topic: str, name: str) -> list:
@@ -219,10 +225,13 @@ def test_replayed_skeletons_give_the_same_stop_decisions(tmp_path) -> None:
     replayed_report, replayed = cell(
         tmp_path, "replayed", approach="optimal", human="replay", human_file=str(skeleton_bag)
     )
-    a = np.asarray(original.safety.t_s)[np.asarray(original.safety.stop_requested, dtype=bool)]
-    b = np.asarray(replayed.safety.t_s)[np.asarray(replayed.safety.stop_requested, dtype=bool)]
+    # The replay has the frames of the original bag, which ends when the launcher stopped the original cell
+    # (after its task was done); the replayed cell may run on past the last frame and then faults ("no
+    # skeleton", a stop request: a CI run). Compared: the cycles that had their frame in both cells.
+    last_frame_s = max(stamp_ns(m.data) for m in iter_raw_messages(skeleton_bag, ["/human/skeletons"])) * 1e-9
+    a, b = (stop_times_s(arrays, until_s=last_frame_s) for arrays in (original, replayed))
     # sim time in lockstep: the same inputs in every cycle, so the very same decisions (not one cycle apart)
-    assert len(a) >= 1 and a.tolist() == b.tolist(), f"stops at {a.tolist()} and, replayed, at {b.tolist()}"
+    assert len(a) >= 1 and a == b, f"stops at {a} and, replayed, at {b} (frames until {last_frame_s:.3f} s)"
     assert replayed_report.message == report.message
 
 
