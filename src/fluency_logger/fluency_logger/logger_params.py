@@ -47,7 +47,11 @@ class RecorderParams:
     lag_warning_s: float = param(
         "warn (log) when a message waited longer than this to be written: the recorder cannot keep up [s]"
     )
-    progress_period_s: float = param("~/progress period on the node clock [s]; 0 = none")
+    progress_period_s: float = param("~/progress period, on the stamps of progress_topic [s]; 0 = none")
+    progress_topic: str = param(
+        "~/progress = the header stamp of the newest message written on this topic ('' = the receive time of"
+        " the newest message written, which runs ahead when the recorder falls behind)"
+    )
     fsync: bool = param("fsync after every flush (power-loss safety)")
     executor: str = param(f"rclpy executor: {' or '.join(EXECUTORS)}")
     approach: str = param("run metadata: approach", any_scalar=True)

@@ -11,8 +11,8 @@ clock). SIGINT and SIGTERM only set a flag; the main thread then stops the execu
 the file always gets its summary. Run metadata (approach, participant, test, seed, parameters file, version)
 is stored as an MCAP metadata record. At exit, messages per topic are logged.
 
-Progress: every ``progress_period_s`` of its clock the recorder publishes ``~/progress`` (std_msgs/Header,
-stamp = receive time of the newest message written; not recorded). A sim-time cell's robot waits for it
+Progress: every ``progress_period_s`` the recorder publishes ``~/progress`` (std_msgs/Header, stamp = the
+header stamp of the newest message written on ``progress_topic``; not recorded; ``recorder_progress``). A sim-time cell's robot waits for it
 (panda_sim_bridge ``lockstep_recorders``), so that a recorder on a loaded machine falls behind by a bounded
 amount and its queues never overflow: nothing is lost however slow the machine.
 
@@ -20,7 +20,7 @@ Parameters: ``logger_params.RecorderParams`` (name, type, meaning; ``recorder --
 the packaged ``data/recorder.yaml`` (with the source of each) unless a params file is given, which must then
 give every one (``node_params``): ``output`` (bag folder; '' = ``rosbag2_<date>-<time>``), ``topics`` ([] =
 all discovered, minus ``exclude``), ``discovery_period_s``, ``qos_depth``, ``chunk_size_bytes``,
-``flush_period_s``, ``progress_period_s``, ``fsync``, ``executor`` (``events`` or ``single``), and the run
+``flush_period_s``, ``progress_period_s``, ``progress_topic``, ``fsync``, ``executor`` (``events`` or ``single``), and the run
 metadata ``approach``, ``participant``, ``test``, ``seed``, ``software_version``, ``parameters_file`` (its
 text is stored). A missing or invalid parameter: one line naming it, exit status 2.
 """
@@ -46,6 +46,7 @@ from .logger_params import RECORDER_NODE, RecorderParams, listed, recorder_file
 from .message_definitions import STAMP_NONE, MessageDefinition, MessageDefinitionError, load_definition
 from .node_main import run_node_until_signal
 from .node_params import ParameterError, declare_parameters, help_lines, load, wants_help
+from .recorder_progress import RecorderProgress
 from .ros_time import ns_to_sec_nanosec
 from .write_queue import WriteQueue
 
@@ -108,7 +109,7 @@ class RecorderNode(Node):
         self.discovery_period_s = p.discovery_period_s
         self.qos_depth = p.qos_depth
         self.executor_kind = p.executor
-        self.progress_period_ns = int(p.progress_period_s * 1e9)
+        self.progress = RecorderProgress(int(p.progress_period_s * 1e9), p.progress_topic)
         metadata = {key: getattr(p, key) for key in RUN_METADATA_KEYS}
         metadata["software_version"] = metadata["software_version"] or f"fluency_logger {SOFTWARE_VERSION}"
         if p.parameters_file:
@@ -133,16 +134,17 @@ class RecorderNode(Node):
         self.errors = 0
         self.closed = False
         self.progress_pub = None
-        self.next_progress_ns = 0
         # the callbacks only queue; one writer thread writes (write_queue: a slow write never holds the takes)
         self.writes = WriteQueue(
             self.write_one, self.written, self.get_logger().warning, p.lag_warning_s, self.write_failed
         )
-        if self.progress_period_ns > 0:
+        if self.progress.period_ns > 0:
             self.progress_pub = self.create_publisher(
                 Header, "~/progress", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
             )
             self.exclude.add(self.progress_pub.topic_name)
+            if p.progress_topic and not self.wanted(p.progress_topic):
+                self.get_logger().warning(f"progress_topic {p.progress_topic} is not recorded: no ~/progress")
         self.discover()
         # discovery and flushing on the steady clock: in sim time /clock may stand still (a lockstep cell holds
         # it at its start until every node is up), and new topics must be subscribed meanwhile
@@ -193,6 +195,7 @@ class RecorderNode(Node):
                 topic, type_name, [offered_profile(q) for q in publishers], definition
             )
         self.received[topic] = 0
+        self.progress.subscribed(topic, channel_id)
         qos = subscription_qos(publishers, self.qos_depth)
         self.subscriptions_by_topic[topic] = self.create_subscription(
             msg_type,
@@ -220,13 +223,12 @@ class RecorderNode(Node):
         with self.lock:
             if not self.closed:
                 self.bag.write(channel_id, data, receive_ns)
+                self.progress.wrote(channel_id, data)
 
     def written(self, receive_ns: int) -> None:
-        """After a batch: ``~/progress`` = the receive time of the newest message written (at most every
-        progress_period_s of it)."""
-        if self.progress_pub is not None and receive_ns >= self.next_progress_ns:
-            self.next_progress_ns = receive_ns + self.progress_period_ns
-            self.publish_progress(receive_ns)
+        """After a batch: ``~/progress``, when one is due (``recorder_progress``)."""
+        if self.progress_pub is not None and (recorded_ns := self.progress.due(receive_ns)) is not None:
+            self.publish_progress(recorded_ns)
 
     def write_failed(self, err: Exception) -> None:
         self.errors += 1

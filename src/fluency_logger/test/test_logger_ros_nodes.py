@@ -153,19 +153,22 @@ def test_sigterm_closes_the_bag_and_discovery_records_new_topics(
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Header
 
-    progress: list = []  # ~/progress: the newest instant recorded (what a sim-time lockstep waits for)
+    progress: list = []  # ~/progress: the newest stamp written on progress_topic (a sim-time lockstep waits)
     ros_node.create_subscription(Header, "/recorder/progress", progress.append, 10)
     bag = tmp_path / "all"
     recorder = processes.start(sys.executable, "-m", "fluency_logger.recorder_node", "--ros-args",
-                               "-p", f"output:={bag}", name="recorder_all")  # fmt: skip
+                               "-p", f"output:={bag}", "-p", "progress_topic:=/late/joint_states",
+                               name="recorder_all")  # fmt: skip
     spin(ros_node, lambda: False, 1.0)  # the recorder is up before the topic exists: discovery must find it
     pub = ros_node.create_publisher(
         JointState, "/late/joint_states", QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
     )
     assert _wait_for_subscribers(ros_node, spin, [pub]), processes.output(recorder)
-    sent_ns = time.time_ns()
-    for i in range(10):
-        pub.publish(JointState(name=["j"], position=[float(i)]))
+    stamps = [ros_node.get_clock().now() for _ in range(10)]
+    for i, stamp in enumerate(stamps):
+        msg = JointState(name=["j"], position=[float(i)])
+        msg.header.stamp = stamp.to_msg()
+        pub.publish(msg)
         spin(ros_node, lambda: False, 0.01)
     spin(ros_node, lambda: False, 0.5)
     assert processes.stop(recorder, sig=signal.SIGTERM) == 0
@@ -174,7 +177,7 @@ def test_sigterm_closes_the_bag_and_discovery_records_new_topics(
     assert run.topics["/late/joint_states"] == ("sensor_msgs/msg/JointState", 10)
     assert progress, "no ~/progress from the recorder"
     stamps_ns = [m.stamp.sec * 1_000_000_000 + m.stamp.nanosec for m in progress]
-    assert stamps_ns == sorted(stamps_ns) and stamps_ns[-1] >= sent_ns  # receive times (system clock here)
+    assert stamps_ns == sorted(stamps_ns) and set(stamps_ns) <= {s.nanoseconds for s in stamps}
     assert "/recorder/progress" not in run.topics  # its own progress is not recorded
 
 

@@ -11,6 +11,7 @@ recorder:
     flush_period_s: 1.0          # proposed: at most this much is lost if the recorder is killed
     lag_warning_s: 0.5           # proposed: warn when a message waited this long to be written (half of qos_depth's 1 s)
     progress_period_s: 0.05      # one supervisor period (20 Hz, paper section 3.1): a lockstep robot waits at most this much
+    progress_topic: /joint_states  # the densest topic, the robot's own: ~/progress is its newest stamp written (recorder_progress.py)
     fsync: false                 # proposed: no fsync per flush (it costs milliseconds on a loaded disk)
     executor: events             # rclpy's EventsExecutor (less overhead per message than the single-threaded one)
     approach: ""                 # run metadata: set by the cell (ssm-cell)
