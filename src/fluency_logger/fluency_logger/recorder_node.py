@@ -12,17 +12,18 @@ the file always gets its summary. Run metadata (approach, participant, test, see
 is stored as an MCAP metadata record. At exit, messages per topic are logged.
 
 Progress: every ``progress_period_s`` the recorder publishes ``~/progress`` (std_msgs/Header, stamp = the
-header stamp of the newest message written on ``progress_topic``; not recorded; ``recorder_progress``). A sim-time cell's robot waits for it
-(panda_sim_bridge ``lockstep_recorders``), so that a recorder on a loaded machine falls behind by a bounded
-amount and its queues never overflow: nothing is lost however slow the machine.
+header stamp of the newest message written on ``progress_topic``; not recorded; ``recorder_progress``). A
+sim-time cell's robot waits for it (panda_sim_bridge ``lockstep_recorders``), so that a recorder on a loaded
+machine falls behind by a bounded amount and its queues never overflow: nothing is lost however slow the
+machine.
 
-Parameters: ``logger_params.RecorderParams`` (name, type, meaning; ``recorder --help``), their values in
-the packaged ``data/recorder.yaml`` (with the source of each) unless a params file is given, which must then
-give every one (``node_params``): ``output`` (bag folder; '' = ``rosbag2_<date>-<time>``), ``topics`` ([] =
-all discovered, minus ``exclude``), ``discovery_period_s``, ``qos_depth``, ``chunk_size_bytes``,
-``flush_period_s``, ``progress_period_s``, ``progress_topic``, ``fsync``, ``executor`` (``events`` or ``single``), and the run
-metadata ``approach``, ``participant``, ``test``, ``seed``, ``software_version``, ``parameters_file`` (its
-text is stored). A missing or invalid parameter: one line naming it, exit status 2.
+Parameters: ``logger_params.RecorderParams`` (name, type, meaning; ``recorder --help``), their values in the
+packaged ``data/recorder.yaml`` (with the source of each) unless a params file is given, which must then give
+every one (``node_params``): ``output`` (bag folder; '' = ``rosbag2_<date>-<time>``), ``topics`` ([] = all
+discovered, minus ``exclude``), ``discovery_period_s``, ``qos_depth``, ``chunk_size_bytes``,
+``flush_period_s``, ``progress_period_s``, ``progress_topic``, ``fsync``, ``executor`` (``events`` or
+``single``), and the run metadata ``approach``, ``participant``, ``test``, ``seed``, ``software_version``,
+``parameters_file`` (its text is stored). A missing or invalid parameter: one line naming it, exit status 2.
 """
 
 from __future__ import annotations
@@ -144,7 +145,7 @@ class RecorderNode(Node):
             )
             self.exclude.add(self.progress_pub.topic_name)
             if p.progress_topic and not self.wanted(p.progress_topic):
-                self.get_logger().warning(f"progress_topic {p.progress_topic} is not recorded: no ~/progress")
+                self.get_logger().warning(f"progress_topic {p.progress_topic} not recorded: no ~/progress")
         self.discover()
         # discovery and flushing on the steady clock: in sim time /clock may stand still (a lockstep cell holds
         # it at its start until every node is up), and new topics must be subscribed meanwhile
