@@ -7,10 +7,11 @@ import numpy as np
 
 from panda_sim_bridge.tasks import load_task
 from ssm_bringup.config import config_path
-from ssm_supervisor.cycle import CycleInputs, Supervisor
+from ssm_supervisor.cycle import CycleInputs
 from ssm_supervisor.keypoints import KEYPOINT_NAMES
 from ssm_supervisor.params import load_params
 from ssm_supervisor.reference import ReferenceWindow
+from ssm_supervisor.supervisor import Supervisor
 
 FLOOR_Z_M = -0.85  # the floor below the robot's base plane (human_tracker/data/paths.yaml)
 BODY_M = {  # an adult standing on the floor, facing the robot (+y): x to the right, z up [m]

@@ -466,6 +466,8 @@ def _safety(schema, collected: _Collected) -> SafetyTrace | None:
         people=_column(msgs, "people", 0, np.int64),
         solve_time_ms=_column(msgs, "solve_time_ms", nan, float),
         cycle_time_ms=_column(msgs, "cycle_time_ms", nan, float),
+        closest_permissible_speed_m_s=_column(msgs, "closest_permissible_speed_m_s", 0.0, float),
+        closest_robot_speed_m_s=_column(msgs, "closest_robot_speed_m_s", nan, float),
         capsule_names=tuple(first.get("capsule_names", ()) or ()),
         approach=str(first.get("approach", "")),
         t_log_s=t_log,

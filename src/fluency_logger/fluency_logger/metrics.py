@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from .contact_rule import contact_speed_ratio, violation_gap_m
 from .traces import ClearanceTrace, HumanTrace, JointTrace, RunArrays, SafetyTrace, StopTrace, TaskTrace
 from .workspace import HumanCapsule, Workspace, WorkspaceError, human_inside
 
@@ -118,6 +119,9 @@ class RunMetrics:
     approach: str = ""
     notes: tuple[str, ...] = ()
     undecodable_messages: dict[str, int] = field(default_factory=dict)  # topic -> skipped (bag_reader)
+    violations: int = 0  # contact episodes that are violations (``contact_rule``; Approaches 1-4: contacts)
+    permitted_contacts: int = 0  # contact episodes while moving that are not (Approach 5)
+    max_contact_speed_ratio: float = 0.0  # largest robot speed / v_perm of a contact while moving
 
     def as_dict(self) -> dict:
         """JSON-friendly dict (tuples become lists, inf/NaN stay floats)."""
@@ -332,6 +336,57 @@ def contacts(
     return episodes, duration
 
 
+def _moving_at(t: np.ndarray, joints: JointTrace, speed_rad_s: float) -> np.ndarray:
+    return _speed_at(joints, t, joint_speed_max(joints)) > speed_rad_s
+
+
+def permitted_contacts(
+    clearance: ClearanceTrace,
+    violating: ClearanceTrace,
+    joints: JointTrace,
+    start_s: float,
+    end_s: float,
+    contact_speed_rad_s: float = 1e-3,
+) -> int:
+    """Episodes of a contact while moving (``clearance`` < 0) that is no violation (``violating``, the
+    ``contact_rule.violation_gap_m`` trace at the same instants, is not < 0): Approach 5's permitted ones."""
+    t = np.asarray(clearance.t_s, dtype=float)
+    if t.size == 0:
+        return 0
+    gap = np.nan_to_num(np.asarray(clearance.clearance_m, dtype=float), nan=np.inf)
+    bad = np.nan_to_num(np.asarray(violating.clearance_m, dtype=float), nan=np.inf) < 0.0
+    hit = (gap < 0.0) & ~bad & _moving_at(t, joints, contact_speed_rad_s) & _in_window(t, start_s, end_s)
+    return len(true_runs(hit))
+
+
+def max_contact_speed_ratio(
+    clearance: ClearanceTrace,
+    ratio: np.ndarray,
+    joints: JointTrace,
+    start_s: float,
+    end_s: float,
+    contact_speed_rad_s: float = 1e-3,
+) -> float:
+    """The largest ``ratio`` (``contact_rule.contact_speed_ratio``, per instant of ``clearance``) of a contact
+    while moving in the window (0 without one)."""
+    t = np.asarray(clearance.t_s, dtype=float)
+    gap = np.nan_to_num(np.asarray(clearance.clearance_m, dtype=float), nan=np.inf)
+    hit = (gap < 0.0) & _moving_at(t, joints, contact_speed_rad_s) & _in_window(t, start_s, end_s)
+    return float(np.asarray(ratio, dtype=float)[hit].max()) if hit.any() else 0.0
+
+
+def supervisor_contact_traces(safety: SafetyTrace) -> tuple[ClearanceTrace, np.ndarray]:
+    """(the violation-gap trace, the speed ratio per cycle) of a bag's SafetyStatus (``contact_rule`` on the
+    closest pair's v_perm and robot speed; Approach 5 only, the strict rule otherwise)."""
+    gap = np.asarray(safety.min_clearance_m, dtype=float)
+    pfl = safety.approach == "pfl_scaling" and len(safety.closest_permissible_speed_m_s) == len(safety)
+    v_perm = np.asarray(safety.closest_permissible_speed_m_s, dtype=float) if pfl else None
+    speed = np.asarray(safety.closest_robot_speed_m_s, dtype=float) if pfl else np.zeros_like(gap)
+    pair = (gap[:, None], speed[:, None], None if v_perm is None else v_perm[:, None])
+    trace = ClearanceTrace(np.asarray(safety.t_s, dtype=float), violation_gap_m(*pair))
+    return trace, contact_speed_ratio(*pair)
+
+
 def true_runs(mask: np.ndarray) -> list[tuple[int, int]]:
     """(first, last) index of every run of consecutive True values of ``mask`` (contact episodes)."""
     m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
@@ -400,9 +455,15 @@ def reaction_violations(
 
 
 def compute_metrics(
-    arrays: RunArrays, params: MetricParams | None = None, clearance: ClearanceTrace | None = None
+    arrays: RunArrays,
+    params: MetricParams | None = None,
+    clearance: ClearanceTrace | None = None,
+    contact_traces: tuple[ClearanceTrace, np.ndarray] | None = None,
 ) -> RunMetrics:
-    """All metrics of one run. ``clearance`` defaults to the supervisor's ``min_clearance_m``."""
+    """All metrics of one run. ``clearance`` defaults to the supervisor's ``min_clearance_m``;
+    ``contact_traces`` (the ``contact_rule.violation_gap_m`` trace at the instants of ``clearance`` and the
+    speed ratio at each) default to the rule on the supervisor's closest pair with the supervisor's
+    clearance, and to the strict rule (violations = contacts) with a ``clearance`` given alone."""
     params = params or load_metric_params()
     joints = arrays.joints
     if joints is None or len(joints) == 0:
@@ -410,7 +471,7 @@ def compute_metrics(
     start, end, completed, window_source = task_window(joints, arrays.task, params.motion_speed_rad_s)
     t_time = end - start
     idle = idle_time_s(joints, start, end, params.idle_speed_rad_s) if t_time > 0 else 0.0
-    inside, notes = None, []
+    inside, notes, supervisor_clearance = None, [], False
     if arrays.human is not None and len(arrays.human) > 0 and params.human_capsules:
         try:
             inside = human_inside_samples(arrays.human, params)
@@ -425,11 +486,21 @@ def compute_metrics(
     mean_ts, mean_zone = math.nan, ()
     if arrays.safety is not None and len(arrays.safety) > 0:
         mean_ts, mean_zone = means_while_moving(arrays.safety, joints, start, end, params.idle_speed_rad_s)
+        supervisor_clearance = clearance is None
         clearance = clearance or clearance_from_safety(arrays.safety)
-    min_gap, n_contacts, contact_s = math.inf, 0, 0.0
+    min_gap, n_contacts, contact_s, n_violations, n_permitted, ratio = math.inf, 0, 0.0, 0, 0, 0.0
     if clearance is not None:
+        speed = params.contact_speed_rad_s
         min_gap = min_clearance_m(clearance, start, end)
-        n_contacts, contact_s = contacts(clearance, joints, start, end, params.contact_speed_rad_s)
+        n_contacts, contact_s = contacts(clearance, joints, start, end, speed)
+        n_violations = n_contacts
+        if contact_traces is None and supervisor_clearance:  # the rule on the supervisor's closest pair
+            contact_traces = supervisor_contact_traces(arrays.safety)
+        if contact_traces is not None:
+            violating, ratios = contact_traces
+            n_violations = contacts(violating, joints, start, end, speed)[0]
+            n_permitted = permitted_contacts(clearance, violating, joints, start, end, speed)
+            ratio = max_contact_speed_ratio(clearance, ratios, joints, start, end, speed)
     late, budget = reaction_violations(arrays.task, arrays.safety, start, end)
     if arrays.undecodable:
         notes.append(_skipped_note(arrays.undecodable))
@@ -458,6 +529,9 @@ def compute_metrics(
         approach=approach,
         notes=tuple(notes),
         undecodable_messages=dict(arrays.undecodable),
+        violations=n_violations,
+        permitted_contacts=n_permitted,
+        max_contact_speed_ratio=ratio,
     )
 
 

@@ -51,6 +51,10 @@ class SafetyTrace:
     people: np.ndarray = field(default_factory=lambda: _empty(dtype=np.int64))
     solve_time_ms: np.ndarray = field(default_factory=lambda: _empty())
     cycle_time_ms: np.ndarray = field(default_factory=lambda: _empty())
+    # Approach 5 (issue 23), of the closest pair: v_perm of its body region [m/s] (0: no contact while moving)
+    # and the robot capsule's end-point speed [m/s] (NaN: not computed); empty for older bags
+    closest_permissible_speed_m_s: np.ndarray = field(default_factory=lambda: _empty())
+    closest_robot_speed_m_s: np.ndarray = field(default_factory=lambda: _empty())
     capsule_names: tuple[str, ...] = ()
     approach: str = ""
     t_log_s: np.ndarray | None = None

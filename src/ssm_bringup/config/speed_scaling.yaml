@@ -1,13 +1,14 @@
 # Supervisor parameters, Approach 4: speed scaling, slow down instead of stopping (issue 14; paper section 5).
 # ROS 2 parameter file: ros2 run ssm_supervisor supervisor --ros-args --params-file speed_scaling.yaml
 # Loaded by ssm_supervisor.params.load_params (strict types: doubles are written 0.0 and 1.0e+6).
-# The files optimal.yaml, linear_search.yaml, static.yaml and speed_scaling.yaml differ only in "approach".
+# The files optimal.yaml, linear_search.yaml, static.yaml, speed_scaling.yaml and pfl_scaling.yaml differ only in
+# "approach".
 # Sources: docs/parameters.md is the project's reference parameter table, "lab code" the authors'
 # public code cited there (mecRobLabUniud/franka_emika_ws), "proposed" a choice of this project
 # (reasons in src/ssm_supervisor/README.md, "Parameters").
 supervisor:
   ros__parameters:
-    approach: speed_scaling       # optimal (1) | linear_search (2) | static (3) | speed_scaling (4: Approach 1 check, override alpha)
+    approach: speed_scaling       # optimal (1) | linear_search (2) | static (3) | speed_scaling (4: Approach 1 check, override alpha) | pfl_scaling (5)
     solver: exact                 # Approaches 1 and 4: exact (Approach 4 requires it: the smallest feasible t_s, exact)
     timing:
       reaction_time_s: 0.05       # t_r: lab code flag_stop_server.py (docs/parameters.md "Supervisory controller")
@@ -63,7 +64,7 @@ supervisor:
       enabled: true               # proposed (safety): per-person tracking, held parts through occlusions (README); false: each frame on its own
       hold_time_s: 0.5            # a missing part is held this long: the authors' code held keypoints 0.5 s (issue 13)
       association_noise_m: 0.30   # proposed: keypoint error allowed between frames: p99 of the camera pipeline at Test A distances, 0.28 m (README)
-    speed_scaling:                # Approach 4 (issue 14, src/ssm_supervisor/README.md "Speed scaling"); read by approach speed_scaling only
+    speed_scaling:                # Approach 4 (issue 14, src/ssm_supervisor/README.md "Speed scaling"); read by approaches speed_scaling and pfl_scaling only
       alpha_min: 0.0              # lowest override searched: 0 = at rest on the path (issue 14: "alpha in [0, 1]")
       alpha_max: 1.0              # highest override: 1 = the nominal trajectory (issue 14)
       rate_max_1_s: 6.0           # |d alpha/dt| of the executor: panda_sim_bridge.scaled.DEFAULT_LIMITS, from 0.8 x Table II (test_scaling.py)
@@ -71,3 +72,10 @@ supervisor:
       raise_step: 0.2             # proposed: rise per 20 Hz cycle after the hold, 4 /s, below rate_max_1_s (study tuning, README)
       raise_hold_time_s: 0.25     # proposed: a higher override must pass this long (5 cycles) first; half the resume hysteresis (README)
       bisection_steps: 4          # proposed: alpha within (a - alpha_min) / 16 below the largest passing one (README)
+    contact:                      # Approach 5 (issue 23, src/ssm_supervisor/README.md "Approach 5"); read by approach pfl_scaling only
+      limits_file: ""             # body-region limits of ISO/TS 15066 Annex A ("" = ssm_supervisor/data/body_regions.yaml, sources there)
+      payload_kg: 0.0             # m_L of ISO/TS 15066 A.4 (m_R = M / 2 + m_L, M the moving mass of the URDF): the cell's task carries nothing
+      transient_contact: false    # ISO/TS 15066 5.5.5.4: quasi-static limits where a body part can be clamped (the table); true: transient
+      transient_factor: 2.0       # transient / quasi-static limit: ISO/TS 15066 Table A.2 (transient at least twice the quasi-static)
+      contact_area_cm2: 1.0       # A of the pressure criterion: ISO/TS 15066 Annex A's K is for a 1 cm^2 contact (the smallest, conservative)
+      speed_margin: 0.1           # v_perm checked as (1 - margin) v_perm: the speed between the quadrature nodes (measured, README)

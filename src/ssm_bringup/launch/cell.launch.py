@@ -17,7 +17,7 @@ from launch_ros.actions import Node
 from ssm_bringup.cell import CellOptions, cell_nodes
 
 ARGUMENTS = {
-    "approach": ("optimal", "optimal | linear_search | static | speed_scaling"),
+    "approach": ("optimal", "optimal | linear_search | static | speed_scaling | pfl_scaling"),
     "solver": ("exact", "Approach 1's solver: exact | ipopt"),
     "test": ("A", "A (Table III task, straight path) | B (Table IV task, around the table)"),
     "participant": ("7", "index in the 27-participant cohort"),

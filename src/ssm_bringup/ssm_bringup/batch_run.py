@@ -51,9 +51,9 @@ from ssm_bringup.cell_loop import CONSTANT_CLOCK, CellLoop
 from ssm_bringup.clearance_probe import BODY, ClearanceProbe
 from ssm_bringup.config import config_path
 from ssm_bringup.run_recorder import Recorder
-from ssm_supervisor.cycle import Supervisor
 from ssm_supervisor.params import SupervisorParams, from_ros_parameters, load_params, parameter_specs
 from ssm_supervisor.robot_model import PandaModel
+from ssm_supervisor.supervisor import Supervisor
 
 __all__ = [  # the run's names, and those of the modules it is assembled from (module docstring)
     "APPROACH_NAMES",
@@ -79,7 +79,7 @@ __all__ = [  # the run's names, and those of the modules it is assembled from (m
 ]
 
 # paper section 2.2 (data/study.yaml); 4: speed scaling (issue 14, ssm_supervisor.speed_scaling)
-APPROACH_NAMES = {1: "optimal", 2: "linear_search", 3: "static", 4: "speed_scaling"}
+APPROACH_NAMES = {1: "optimal", 2: "linear_search", 3: "static", 4: "speed_scaling", 5: "pfl_scaling"}
 PAPER_METRICS = (
     "t_s_s",
     "r_sz1_m",
@@ -278,7 +278,7 @@ def run_one(spec: RunSpec, metric_params: MetricParams | None = None) -> RunResu
         mode=spec.mode,
         executor_config=ExecutorConfig(
             stop_time_wc_s=params.stop_time.t_s_wc_s,
-            speed_override=params.approach == "speed_scaling",
+            speed_override=params.speed_override,
             scaling_limits=params.speed_scaling.limits,  # the executor's bounds, as the supervisor predicts
         ),
         model=model,
@@ -303,10 +303,13 @@ def run_one(spec: RunSpec, metric_params: MetricParams | None = None) -> RunResu
     arrays.run_metadata["approach"] = params.approach
     clearance = ClearanceTrace(np.asarray(rec.clear_t, dtype=float), np.asarray(rec.clear_m, dtype=float))
     surface = ClearanceTrace(clearance.t_s, np.asarray(rec.surface_m, dtype=float))
+    violating = ClearanceTrace(clearance.t_s, np.asarray(rec.violation_gap_m, dtype=float))
+    ratios = np.asarray(rec.speed_ratio, dtype=float)
     mp = metric_params or load_metric_params()
-    metrics = compute_metrics(arrays, mp, clearance=clearance)
+    metrics = compute_metrics(arrays, mp, clearance=clearance, contact_traces=(violating, ratios))
     start, end = metrics.task_start_s, metrics.task_end_s
     surface_contacts, surface_contact_s = contacts(surface, arrays.joints, start, end, mp.contact_speed_rad_s)
+    violation_s = contacts(violating, arrays.joints, start, end, mp.contact_speed_rad_s)[1]
     supervisor_gap = min_clearance_m(
         ClearanceTrace(arrays.safety.t_s, arrays.safety.min_clearance_m), start, end
     )
@@ -325,6 +328,10 @@ def run_one(spec: RunSpec, metric_params: MetricParams | None = None) -> RunResu
             ),
             "contacts": metrics.contacts,
             "contact_time_s": metrics.contact_time_s,
+            "violations": metrics.violations,  # fluency_logger.contact_rule: for Approaches 1-4 the contacts
+            "violation_time_s": violation_s,
+            "permitted_contacts": metrics.permitted_contacts,
+            "max_contact_speed_ratio": metrics.max_contact_speed_ratio,
             "min_surface_clearance_m": min_clearance_m(surface, start, end),
             "min_surface_clearance_moving_m": min_clearance_moving_m(
                 surface, arrays.joints, start, end, mp.contact_speed_rad_s

@@ -14,8 +14,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ssm_supervisor.approaches import SPEED_OVERRIDE_APPROACHES
+
 TESTS = {"A": ("test_A", "test_A"), "B": ("test_B", "test_B")}  # test -> (robot task, human path)
-APPROACHES = ("optimal", "linear_search", "static", "speed_scaling")  # speed_scaling: Approach 4 (issue 14)
+APPROACHES = ("optimal", "linear_search", "static", "speed_scaling", "pfl_scaling")  # 4, 5: issues 14, 23
 SOLVERS = ("exact", "ipopt")
 HUMANS = ("synthetic", "none", "recorded", "replay")
 CELL_FILE = "cell.yaml"
@@ -148,7 +150,9 @@ def cell_nodes(options: CellOptions) -> list[NodeSpec]:
     # the robot's watchdog (supervisor periods), t_s,wc and t_r: from the supervisor's file of this run
     sim = {"task": task, "mode": options.mode, "rate": float(options.rate),
            "supervisor_params_file": str(supervisor_params_path(options))}  # fmt: skip
-    if options.approach == "speed_scaling":  # the robot follows /ssm/speed_override (and stops without it)
+    if (
+        options.approach in SPEED_OVERRIDE_APPROACHES
+    ):  # the robot follows /ssm/speed_override (and stops without it)
         sim["speed_override"] = True
     if options.sim_time:  # no step past a cycle's start before its status, nor far ahead of the skeletons
         sim.update(lockstep_period_s=supervisor_period_s(options), lockstep_skeletons=True,

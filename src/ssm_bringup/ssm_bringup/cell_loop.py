@@ -26,13 +26,16 @@ cycle's output, the task status, every camera frame and, every ``check_period_s`
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
-from ssm_supervisor.cycle import CycleInputs, StepOutput, no_people
+from ssm_supervisor.cycle import CycleInputs, no_people
 from ssm_supervisor.faults import FaultCode
 from ssm_supervisor.reference import ReferenceWindow
 from ssm_supervisor.speed_scaling import PathPreview
 from ssm_supervisor.stop_trajectory import StopTrajectory
+from ssm_supervisor.supervisor import StepOutput
 
 
 def CONSTANT_CLOCK() -> float:
@@ -40,12 +43,23 @@ def CONSTANT_CLOCK() -> float:
     return 0.0
 
 
+class ContactSample(NamedTuple):
+    """A probe's clearances [m] at n check instants: ``clearance_m`` (n,) the true body's (the contact target),
+    ``second_m`` (n,) a second body model's (for information), ``violation_gap_m`` (n,) the smallest clearance
+    of the pairs whose contact would be a violation and ``speed_ratio`` (n,) the largest v_k / v_perm of the
+    pairs in contact (``fluency_logger.contact_rule``)."""
+
+    clearance_m: np.ndarray
+    second_m: np.ndarray
+    violation_gap_m: np.ndarray
+    speed_ratio: np.ndarray
+
+
 class CellLoop:
     """The stepping loop of one cell (module docstring, timing model), from the sim's current tick on.
 
     ``source``: ``frame_index_at(t)`` and ``frame(k)`` as a ``human_tracker`` skeleton source; ``probe``:
-    ``clearances(ticks, dt_s, qs) -> (clearance (n,), second clearance (n,))`` [m] at the check instants,
-    every ``check_period_s``; ``rec``: a ``Recorder``. Stops when the task is done, on an arm error or at
+    ``clearances(ticks, dt_s, qs, dqs) -> ContactSample`` at the check instants, every ``check_period_s``; ``rec``: a ``Recorder``. Stops when the task is done, on an arm error or at
     ``max_time_s`` of task time. ``fault_codes``: faulted cycles by the code of their first fault.
     """
 
@@ -113,15 +127,15 @@ class CellLoop:
             sim.push_stop(r.stop_trajectory, r.stop_start_s)
             self.published.append((t0, r.stop_trajectory))
             self._count_stop(out)
-        if self.params.approach == "speed_scaling":  # every cycle: without it the robot stops (executor)
+        if self.params.speed_override:  # every cycle: without it the robot stops (executor)
             sim.push_override(out.speed_override, r.stop_start_s)
             self.speed_overrides.append((t0, float(out.speed_override)))
         sim.push_status(out.clear_to_resume, t0)
         self.rec.cycle(out)
 
     def _path_preview(self) -> PathPreview | None:
-        """Approach 4: the executor's planned rate and the task's path (None otherwise, or not running)."""
-        if self.params.approach != "speed_scaling":
+        """Approaches 4, 5: the executor's planned rate and the task's path (None otherwise, or not running)."""
+        if not self.params.speed_override:
             return None
         schedule = self.sim.scaling_preview()
         if schedule is None:
@@ -161,7 +175,7 @@ class CellLoop:
         """One supervisor period of 1 kHz steps; the fine clearance check every ``check_ticks``."""
         sim, rec = self.sim, self.rec
         n = min(self.period_ticks, self.max_ticks - sim.tick)
-        ticks, qs = [], []
+        ticks, qs, dqs = [], [], []
         for _ in range(n):
             sim.step()
             arm = sim.arm
@@ -169,8 +183,8 @@ class CellLoop:
             if sim.tick % self.check_ticks == 0:
                 ticks.append(sim.tick)
                 qs.append(np.array(arm.q))
+                dqs.append(np.array(arm.dq))
             if sim.done or sim.in_error:
                 break
         if ticks:
-            six, surface = self.probe.clearances(ticks, sim.dt_s, qs)
-            rec.clearances([t * sim.dt_s for t in ticks], six, surface)
+            rec.clearances([t * sim.dt_s for t in ticks], self.probe.clearances(ticks, sim.dt_s, qs, dqs))

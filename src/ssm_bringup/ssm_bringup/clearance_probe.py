@@ -5,20 +5,39 @@ Two human models: the supervisor's six capsules (head, trunk, arms; paper sectio
 parameter file; with hands when the parameters have them) from the true keypoints, which is the definition of
 the study's contact target, and the walker's 17 body-surface capsules (with hands, legs and feet, which the
 six capsules do not cover), reported for information. A contact is a human capsule overlapping a robot
-capsule (clearance < 0) while any joint speed exceeds 1e-3 rad/s (``fluency_logger.metrics.contacts``).
+capsule (clearance < 0) while any joint speed exceeds 1e-3 rad/s (``fluency_logger.metrics.contacts``); a
+violation is one that ``fluency_logger.contact_rule`` says is (for Approach 5, faster than the body region's
+permissible speed, or any with the head; for Approaches 1-4, every contact).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from fluency_logger.contact_rule import contact_speed_ratio, violation_gap_m
 from human_tracker.sources import SyntheticSource
+from ssm_bringup.cell_loop import ContactSample
+from ssm_supervisor.body_regions import capsule_limits
 from ssm_supervisor.capsules import HUMAN_CAPSULE_NAMES, human_capsules
 from ssm_supervisor.distances import closest_points
 from ssm_supervisor.params import SupervisorParams
 from ssm_supervisor.robot_model import PandaModel
+from ssm_supervisor.zones import endpoint_speed
 
 BODY = len(HUMAN_CAPSULE_NAMES)  # the supervisor's capsules (hands included), then the walker's surface
+
+
+def permissible_speeds(params: SupervisorParams, model, capsule_names) -> np.ndarray | None:
+    """v_perm [m/s] of each of ``capsule_names`` for Approach 5 (``body_regions``); None for Approaches 1-4
+    (the strict rule of ``fluency_logger.contact_rule``)."""
+    if params.approach != "pfl_scaling":
+        return None
+    return np.asarray(capsule_limits(params.contact, float(model.moving_mass_kg)).of(capsule_names)[1])
+
+
+def robot_speeds(model, q: list[np.ndarray], dq: list[np.ndarray]) -> np.ndarray:
+    """End-point speed v_k [m/s] of every robot capsule at the n states (n, k) (one kinematics batch)."""
+    return endpoint_speed(np.asarray(model.capsule_velocities_batch(np.stack(q), np.stack(dq)), dtype=float))
 
 
 class ClearanceProbe:
@@ -37,6 +56,7 @@ class ClearanceProbe:
         self.r_robot = np.asarray(params.capsules.robot_radius_m, dtype=float)
         self.period_s = float(period_s)
         self.chunk = 200
+        self.v_perm = permissible_speeds(params, model, HUMAN_CAPSULE_NAMES)  # (BODY,) or None
         self._cache: dict[int, tuple] = {}
 
     def _chunk(self, c: int) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
@@ -65,8 +85,11 @@ class ClearanceProbe:
             self._cache = {c: people}  # one chunk at a time: instants only move forward
         return self._cache[c]
 
-    def clearances(self, ticks: list[int], dt_s: float, q: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-        """(six-capsule clearance (n,), surface clearance (n,)) [m] for the robot at ``q[i]`` at tick ``ticks[i]``.
+    def clearances(
+        self, ticks: list[int], dt_s: float, q: list[np.ndarray], dq: list[np.ndarray]
+    ) -> ContactSample:
+        """The supervisor's capsules' clearance (n,), the surface's (n,) [m] and the contact rule's figures
+        (``ContactSample``) for the robot at ``q[i]``, ``dq[i]`` at tick ``ticks[i]``.
 
         One ``closest_points`` call for all n instants: every robot capsule of every instant against every
         human capsule of every instant, of which the n diagonal blocks (same instant) are used.
@@ -74,6 +97,8 @@ class ClearanceProbe:
         n = len(ticks)
         robot = np.concatenate([self.model.capsule_points(qi) for qi in q])  # (4n, 2, 3)
         six_out, surf_out = np.full(n, np.inf), np.full(n, np.inf)
+        viol_out, ratio_out = np.full(n, np.inf), np.zeros(n)
+        speed = robot_speeds(self.model, q, dq)[:, :, None]  # (n, 4, 1)
         idx = [divmod(int(round(t * dt_s / self.period_s)), self.chunk) for t in ticks]
         for p in range(len(self.walkers)):
             people = [self._chunk(c)[p] for c, _ in idx]
@@ -82,8 +107,14 @@ class ClearanceProbe:
             radii = people[0][1]
             d = closest_points(robot, segments).distance_m.reshape(n, 4, n, -1)
             d = d[np.arange(n), :, np.arange(n), :]  # (n, 4, 23): each instant against itself
-            gap = d - self.r_robot[None, :, None] - radii[None, None, :]
-            gap = np.where(usable[:, None, :], gap, np.inf).min(axis=1)  # (n, 23)
+            pair_gap = d - self.r_robot[None, :, None] - radii[None, None, :]  # (n, 4, 23)
+            gap = np.where(usable[:, None, :], pair_gap, np.inf).min(axis=1)  # (n, 23)
+            body = np.where(usable[:, None, :BODY], pair_gap[:, :, :BODY], np.inf)  # (n, 4, BODY)
             six_out = np.minimum(six_out, gap[:, :BODY].min(axis=1))
             surf_out = np.minimum(surf_out, gap[:, BODY:].min(axis=1))
-        return six_out, surf_out
+            flat = body.reshape(n, -1)
+            pair_speed = np.broadcast_to(speed, body.shape).reshape(n, -1)
+            v_perm = None if self.v_perm is None else np.tile(self.v_perm, 4)
+            viol_out = np.minimum(viol_out, violation_gap_m(flat, pair_speed, v_perm))
+            ratio_out = np.maximum(ratio_out, contact_speed_ratio(flat, pair_speed, v_perm))
+        return ContactSample(six_out, surf_out, viol_out, ratio_out)

@@ -15,6 +15,7 @@ APPROACH_FILES = {
     "linear_search": "linear_search.yaml",
     "static": "static.yaml",
     "speed_scaling": "speed_scaling.yaml",
+    "pfl_scaling": "pfl_scaling.yaml",
 }
 
 

@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fluency_logger.traces import HumanTrace, JointTrace, RunArrays, SafetyTrace, TaskTrace
-from ssm_supervisor.cycle import StepOutput
 from ssm_supervisor.keypoints import KEYPOINT_NAMES, NUM_KEYPOINTS
+from ssm_supervisor.supervisor import StepOutput
 
 # SafetyTrace fields the in-process cell does not measure: zero transport latency, so no reaction budget
 # is ever exceeded (``Recorder.arrays`` fills them)
@@ -102,6 +102,8 @@ class Recorder:
     clear_t: list = field(default_factory=list)
     clear_m: list = field(default_factory=list)
     surface_m: list = field(default_factory=list)
+    violation_gap_m: list = field(default_factory=list)  # ``fluency_logger.contact_rule``
+    speed_ratio: list = field(default_factory=list)
 
     def joint(self, q: np.ndarray, dq: np.ndarray) -> None:
         if self.copy_joints:
@@ -127,11 +129,14 @@ class Recorder:
             self.human_conf.append(np.zeros((1, NUM_KEYPOINTS)))
             self.human_ids.append(np.full(1, -1, dtype=np.int64))
 
-    def clearances(self, t_s: list[float], clearance_m: np.ndarray, second_m: np.ndarray) -> None:
-        """The probe's clearances [m] at the check instants ``t_s`` (the study: six capsules, surface)."""
+    def clearances(self, t_s: list[float], sample) -> None:
+        """The probe's ``cell_loop.ContactSample`` at the check instants ``t_s`` (the study: the supervisor's
+        capsules of the true body, the walker's surface)."""
         self.clear_t.extend(t_s)
-        self.clear_m.extend(np.asarray(clearance_m).tolist())
-        self.surface_m.extend(np.asarray(second_m).tolist())
+        self.clear_m.extend(np.asarray(sample.clearance_m).tolist())
+        self.surface_m.extend(np.asarray(sample.second_m).tolist())
+        self.violation_gap_m.extend(np.asarray(sample.violation_gap_m).tolist())
+        self.speed_ratio.extend(np.asarray(sample.speed_ratio).tolist())
 
     def arrays(self, dt_s: float, task_name: str) -> RunArrays:
         n = len(self.q)

@@ -6,8 +6,9 @@
 
 Per approach, episode i (0-based) is family ``families[i % F]`` with seed ``seed + i // F``: the same people
 meet every approach. Episodes run in a process pool (multiprocessing, as ``ssm-study``), a progress line on
-stderr shows episodes done/total, ETA and contacts so far. Exit status 0 when the suite ran (contacts or not),
-2 on bad options.
+stderr shows episodes done/total, ETA and violations so far (``fluency_logger.contact_rule``: every contact
+with the moving robot for Approaches 1-4; for Approach 5 one faster than the body region's permissible speed,
+or any with the head). Exit status 0 when the suite ran (violations or not), 2 on bad options.
 """
 
 from __future__ import annotations
@@ -48,7 +49,8 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="ssm-safety",
         description="Adversarial safety suite of the SSM cell: scripted people approaching the in-process cell; "
-        "contacts of the true body (six capsules plus hands) with the moving robot.",
+        "violations by the true body (six capsules plus hands): contacts with the moving robot (Approaches 1-4), "
+        "or faster than the body region's permissible speed or with the head (Approach 5).",
     )
     p.add_argument("--episodes", type=int, default=2000, help="episodes per approach (default 2000)")
     p.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
@@ -150,15 +152,15 @@ def _num(x: float) -> str:
 
 
 class _Progress:
-    """One status line: episodes done/total, elapsed, ETA, contacts and crashes so far."""
+    """One status line: episodes done/total, elapsed, ETA, violations and crashes so far."""
 
     def __init__(self, total: int, enabled: bool, stream=sys.stderr):
         self.total, self.enabled, self.stream = total, enabled, stream
-        self.contacts = self.crashes = 0
+        self.violations = self.crashes = 0
         self.start = time.perf_counter()
 
     def __call__(self, done: int, r: dict) -> None:
-        self.contacts += int(bool(r.get("contact")))
+        self.violations += int(bool(r.get("violation")))
         self.crashes += int(r.get("crash") is not None)
         if not self.enabled or (done % 10 and done != self.total):
             return
@@ -166,7 +168,7 @@ class _Progress:
         eta = elapsed / done * (self.total - done)
         self.stream.write(
             f"\r[ssm-safety] {done}/{self.total} episodes | {clock_text(elapsed)} elapsed | ETA {clock_text(eta)} | "
-            f"contacts {self.contacts} | crashes {self.crashes}   "
+            f"violations {self.violations} | crashes {self.crashes}   "
         )
         if done == self.total:
             self.stream.write("\n")
@@ -195,7 +197,7 @@ def _crash(record) -> dict:
     spec = record.spec if isinstance(record.spec, dict) else {}
     return {
         "family": spec.get("family"), "approach": spec.get("approach"), "seed": spec.get("seed"),
-        "crash": record.error or "failed", "contact": False, "cycles": 0, "fault_cycles": 0, "cpu_s": 0.0,
+        "crash": record.error or "failed", "contact": False, "violation": False, "cycles": 0, "fault_cycles": 0, "cpu_s": 0.0,
     }  # fmt: skip
 
 
@@ -216,14 +218,14 @@ def report(results: list[dict], args, wall_s: float, load_before, load_after, jo
         "load_average": {"before": list(load_before), "after": list(load_after)},
         "results": aggregate(results),
         "worst_cases": worst_cases(results),
-        "contacts": [
+        "violations": [
             {
                 "replay": f"{r['family']}:{r['approach']}:{r['seed']}",
                 "depth_m": r["depth_m"],
                 "events": r["events"],
             }
             for r in results
-            if r.get("contact")
+            if r.get("violation")
         ],
     }
 
@@ -253,8 +255,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     for approach, fams in doc["results"].items():
         a = fams["all"]
         print(
-            f"{approach}: {a['episodes']} episodes, {a['contacts']} with contact (worst {a['worst_depth_m']:.3f} m), "
-            f"fault cycles {100 * a['fault_cycle_fraction']:.2f} %, crashes {len(a['crashes'])}"
+            f"{approach}: {a['episodes']} episodes, {a['violations']} with a violation, {a['contacts']} with contact "
+            f"(worst {a['worst_depth_m']:.3f} m, {a['permitted_contact_events']} permitted, speed ratio "
+            f"{a['max_contact_speed_ratio']:.2f}), fault cycles {100 * a['fault_cycle_fraction']:.2f} %, crashes {len(a['crashes'])}"
         )
     print(f"wall {wall:.1f} s, {doc['cpu_s_per_episode']:.3f} s CPU per episode, {jobs} jobs -> {out}")
     return 0

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fluency_logger.contact_rule import contact_speed_ratio, violation_gap_m
 from fluency_logger.metrics import true_runs
 from human_tracker import camera as cam
 from human_tracker.body import load_body_constants, surface_to_joint_m
@@ -41,17 +42,26 @@ from panda_sim_bridge.segments import MODES
 from panda_sim_bridge.sim_step import RobotSim
 from panda_sim_bridge.tasks import load_task
 from ssm_bringup.batch_run import CONSTANT_CLOCK, CellLoop, Recorder, shared_model
+from ssm_bringup.cell_loop import ContactSample
+from ssm_bringup.clearance_probe import permissible_speeds, robot_speeds
 from ssm_bringup.config import config_path
 from ssm_bringup.safety_body import TRUE_CAPSULE_NAMES, true_capsule_radii, true_capsules
 from ssm_bringup.safety_scenarios import Scenario, load_safety_config, scenario
 from ssm_bringup.study_plan import load_design
-from ssm_supervisor.cycle import CycleInputs, StepOutput, Supervisor, no_people
+from ssm_supervisor.cycle import CycleInputs, no_people
 from ssm_supervisor.distances import closest_points
 from ssm_supervisor.keypoints import KEYPOINT_INDEX, NUM_KEYPOINTS
 from ssm_supervisor.params import PAPER_CHECK, SupervisorParams, load_params, with_values
 from ssm_supervisor.reference import ReferenceWindow
+from ssm_supervisor.supervisor import StepOutput, Supervisor
 
-APPROACHES: tuple[str, ...] = ("optimal", "linear_search", "static", "speed_scaling")  # 4: issue 14
+APPROACHES: tuple[str, ...] = (
+    "optimal",
+    "linear_search",
+    "static",
+    "speed_scaling",
+    "pfl_scaling",
+)  # 4, 5: issues 14, 23
 """Default approaches: parameter files ``ssm_bringup/config/<name>.yaml`` (a new approach = a new file)."""
 
 
@@ -160,8 +170,9 @@ def _surface_radii(cfg: dict, stature_m: float) -> np.ndarray:
 class TrueBodyProbe:
     """Clearance [m] of the true body (module docstring) at the check instants, every ``period_s``.
 
-    ``clearances(ticks, dt_s, qs)`` (``CellLoop``'s probe interface) returns (true-body clearance, six-capsule
-    clearance), and keeps per instant the closest pair (robot capsule, human capsule, person).
+    ``clearances(ticks, dt_s, qs, dqs)`` (``CellLoop``'s probe interface) returns the true-body clearance, the
+    six-capsule clearance and the contact rule's figures (``cell_loop.ContactSample``), and keeps per instant
+    the closest pair (robot capsule, human capsule, person).
     """
 
     def __init__(self, sc: Scenario, cfg: dict, model, params: SupervisorParams):
@@ -175,10 +186,13 @@ class TrueBodyProbe:
         hand_r = float(cfg["body"]["hand_radius_m"] if hand_r is None else hand_r)
         self.radii = true_capsule_radii(params.capsules, hand_r)
         self.r_robot = np.asarray(params.capsules.robot_radius_m, dtype=float)
+        self.v_perm = permissible_speeds(params, model, TRUE_CAPSULE_NAMES)  # (8,) or None (Approaches 1-4)
         self.pair_t: list[float] = []
         self.pair: list[tuple[int, int, int]] = []  # (robot capsule, human capsule, person index)
 
-    def clearances(self, ticks: list[int], dt_s: float, q: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    def clearances(
+        self, ticks: list[int], dt_s: float, q: list[np.ndarray], dq: list[np.ndarray]
+    ) -> ContactSample:
         """One ``closest_points`` call for all instants; the diagonal (same-instant) blocks are used."""
         n = len(ticks)
         robot = np.concatenate([self.model.capsule_points(qi) for qi in q])  # (4n, 2, 3)
@@ -197,7 +211,14 @@ class TrueBodyProbe:
             self.pair_t.append(ticks[i] * dt_s)
             self.pair.append((k, j % caps, j // caps))
         six = gap.reshape(n, 4, people, caps)[..., :6].reshape(n, -1).min(axis=1)
-        return flat.min(axis=1), six
+        speed = np.repeat(robot_speeds(self.model, q, dq), people * caps, axis=1)  # (n, 4 P 8), as ``flat``
+        v_perm = None if self.v_perm is None else np.tile(self.v_perm, 4 * people)
+        return ContactSample(
+            flat.min(axis=1),
+            six,
+            violation_gap_m(flat, speed, v_perm),
+            contact_speed_ratio(flat, speed, v_perm),
+        )
 
 
 # ----- one episode --------------------------------------------------------------------------------------------
@@ -291,7 +312,7 @@ def _run(spec: EpisodeSpec, keep_timeline: bool) -> dict:
         executor_config=ExecutorConfig(
             stop_time_wc_s=params.stop_time.t_s_wc_s,
             wait_for_clear_to_start=not sc.running,
-            speed_override=params.approach == "speed_scaling",  # Approach 4 (issue 14)
+            speed_override=params.speed_override,  # Approaches 4 and 5 (issues 14, 23)
             scaling_limits=params.speed_scaling.limits,
         ),
         model=model,
@@ -321,6 +342,9 @@ def _summary(spec, sc, cfg, sim, loop, rec, probe, names, keep_timeline) -> dict
     moving = speed > float(cfg["check"]["contact_speed_rad_s"])
     hit = moving & (gap < 0.0)
     events = _contact_events(t, hit, gap, speed, probe, names)
+    violation = moving & (np.asarray(rec.violation_gap_m, dtype=float) < 0.0)  # fluency_logger.contact_rule
+    permitted = hit & ~violation
+    ratio = np.asarray(rec.speed_ratio, dtype=float)
     cycles = len(rec.cycles)
     out = {
         "family": spec.family,
@@ -332,6 +356,11 @@ def _summary(spec, sc, cfg, sim, loop, rec, probe, names, keep_timeline) -> dict
         "statures_m": [p.stature_m for p in sc.people],
         "contact": bool(hit.any()),
         "contact_events": len(events),
+        "violation": bool(violation.any()),
+        "violation_events": len(true_runs(violation)),
+        "permitted_contact_events": len(true_runs(permitted)),
+        "max_contact_speed_ratio": float(ratio[hit].max()) if hit.any() else 0.0,
+        "contact_time_s": float(hit.sum() * probe.period_s),
         "depth_m": float(max(0.0, -gap[hit].min())) if hit.any() else 0.0,
         "hand_only_contact": bool(hit.any() and not (moving & (six < 0.0)).any()),
         "min_clearance_moving_m": float(gap[moving].min()) if moving.any() else None,
@@ -403,7 +432,9 @@ def _percentile(values: list[float], q: float) -> float | None:
 
 
 def aggregate(results: list[dict]) -> dict:
-    """Per approach and family: episodes, contacts (episodes with a contact), contact_events,
+    """Per approach and family: episodes, contacts (episodes with a contact while moving), contact_events,
+    violations (episodes with a violation, ``fluency_logger.contact_rule``), violation_events,
+    permitted_contact_events, max_contact_speed_ratio,
     worst_depth_m, min_clearance_moving_m {p0, p1, p50}, fault_cycle_fraction, stops, crashes."""
     groups: dict[str, dict[str, list[dict]]] = {}
     for r in results:
@@ -423,6 +454,10 @@ def _figures(rs: list[dict]) -> dict:
         "episodes": len(rs),
         "contacts": sum(int(r["contact"]) for r in ok),
         "contact_events": sum(r["contact_events"] for r in ok),
+        "violations": sum(int(r["violation"]) for r in ok),
+        "violation_events": sum(r["violation_events"] for r in ok),
+        "permitted_contact_events": sum(r["permitted_contact_events"] for r in ok),
+        "max_contact_speed_ratio": max((r["max_contact_speed_ratio"] for r in ok), default=0.0),
         "hand_only_contacts": sum(int(r["hand_only_contact"]) for r in ok),
         "worst_depth_m": max((r["depth_m"] for r in ok), default=0.0),
         "min_clearance_moving_m": {

@@ -7,7 +7,7 @@ uint8 STATE_STOP = 1                 # a stop is engaged (published this cycle o
 uint8 STATE_HOLD = 2                 # the check passes again; waiting for the hold time before clearing
 uint8 STATE_FAULT = 3                # inputs missing, stale or invalid, or solver failure: stop with t_s,wc
 
-string approach                      # "optimal", "linear_search" or "static"
+string approach                      # "optimal", "linear_search", "static", "speed_scaling" or "pfl_scaling"
 string solver                        # "exact" or "ipopt" for Approach 1, "" otherwise
 uint8 state                          # one of STATE_*
 string state_name                    # "clear", "stop", "hold" or "fault"
@@ -40,3 +40,7 @@ bool reaction_budget_exceeded        # reaction_ms > t_r * 1000
 string binding_limit                 # which limit fixes t_s, e.g. "torque joint 2"
 string reason                        # why the state is what it is (human-readable)
 float64 speed_override               # alpha commanded from t0 + t_r (Approach 4, issue 14; 1 = nominal rate)
+# Approach 5 (pfl_scaling, issue 23: SSM with power and force limiting, ISO/TS 15066 Annex A), of the closest pair:
+string closest_body_region           # the governing body region of closest_human_capsule ("" for Approaches 1-4)
+float64 closest_permissible_speed_m_s  # its v_perm [m/s]; 0: no contact while the robot moves (Approaches 1-4, the head)
+float64 closest_robot_speed_m_s      # end-point speed of closest_robot_capsule at the joint state [m/s] (NaN: not computed)

@@ -34,6 +34,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ssm_supervisor.approaches import PER_PAIR_APPROACHES
+from ssm_supervisor.body_regions import capsule_limits
 from ssm_supervisor.capsules import (
     HUMAN_CAPSULE_NAMES,
     HumanCapsules,
@@ -46,8 +48,8 @@ from ssm_supervisor.faults import Fault, FaultCode, fault_code, fault_text
 from ssm_supervisor.keypoints import NUM_KEYPOINTS
 from ssm_supervisor.params import SupervisorParams
 from ssm_supervisor.person_tracking import PeopleTracks, update_tracks
+from ssm_supervisor.pfl_zones import PflZones, cut_zones, horizon_speeds
 from ssm_supervisor.reference import ReferenceWindow
-from ssm_supervisor.resume_gate import ResumeGate
 from ssm_supervisor.stop_trajectory import InvalidStateError, StopTrajectory, validate_state
 from ssm_supervisor.zones import (
     LeadStates,
@@ -57,7 +59,7 @@ from ssm_supervisor.zones import (
     human_allowance_m,
     lead_states,
     size_zones,
-    stop_and_lead_kinematics,
+    stop_and_lead_speeds,
 )
 
 DECISION_CLEAR = "clear"
@@ -113,6 +115,11 @@ class ClosestPair:
     zone_radius_m: float  # r_sz of this pair
     point_robot_m: np.ndarray  # (3,)
     point_human_m: np.ndarray  # (3,)
+    body_region: str = ""  # Approach 5: the governing body region of the human capsule ("" otherwise)
+    permissible_speed_m_s: float = 0.0  # Approach 5: v_perm of that region (0: no contact while moving)
+    robot_speed_m_s: float = float(
+        "nan"
+    )  # Approach 5: the robot capsule's end-point speed at the joint state [m/s]
 
 
 @dataclass(frozen=True)
@@ -202,13 +209,13 @@ def supervise(
     start = clock()
     tracks = tracks if tracks is not None else PeopleTracks()
     try:
-        return _Cycle(inputs, params, model, strategy, float(prev_stop_time_s), clock, start, tracks).run()
+        return Cycle(inputs, params, model, strategy, float(prev_stop_time_s), clock, start, tracks).run()
     except Exception as exc:
-        return replace(_crash_result(inputs, params, model, exc, clock() - start), tracks=tracks)
+        return replace(crash_result(inputs, params, model, exc, clock() - start), tracks=tracks)
 
 
 @dataclass
-class _Cycle:
+class Cycle:
     """Working state of one cycle (not part of the API)."""
 
     inputs: CycleInputs
@@ -220,6 +227,7 @@ class _Cycle:
     start: float
     tracks: PeopleTracks
     faults: list[Fault] = field(default_factory=list)  # (code, text), ``faults`` module
+    _human_names: tuple[str, ...] = ()  # the human capsules of the pairs (Approach 5's regions)
     notes: list[str] = field(default_factory=list)
 
     def _fault(self, code: FaultCode, text: str) -> None:
@@ -232,17 +240,18 @@ class _Cycle:
             raise CycleInputError(f"cycle time is not finite: {t0}")
         t_r, t_wc = p.timing.reaction_time_s, p.stop_time.t_s_wc_s
         lead = p.lead_time_s
-        q_meas, dq_meas, js_age = self._joint_state(t0)
-        humans, sk_age = self._humans(t0)
-        predicted, prediction = self._predict(t0 + t_r, q_meas, dq_meas)
-        trajectory, stop_result, solve_time = self._plan(predicted, t_wc)
+        q_meas, dq_meas, js_age = self.joint_state(t0)
+        humans, sk_age = self.humans(t0)
+        predicted, prediction = self.predict(t0 + t_r, q_meas, dq_meas)
+        trajectory, stop_result, solve_time = self.plan(predicted, t_wc)
         sizing, lead_motion, sizing_solve = self._sizing_stop(t0, lead, trajectory, q_meas, dq_meas)
         robot_q = q_meas if q_meas is not None else (predicted[0] if predicted is not None else None)
         r_v = np.asarray(p.capsules.robot_radius_m, dtype=float)
-        segments, pairs = self._robot_pairs(robot_q, humans)
+        segments, pairs = self.robot_pairs(robot_q, humans)
+        self._human_names = humans.names
         zones = self._zones(sizing, pairs, r_v, lead, lead_motion)
         ages = t0 - humans.seen_s if humans.seen_s is not None else sk_age
-        allowance = human_allowance_m(p.zones, humans.names, lead, zones.stop_time_s, ages)
+        allowance = _allowance(p, zones, humans.names, lead, ages)
         check = _check_pairs(pairs, zones, humans, r_v, allowance)
         decision = self._decide(check, humans)
         elapsed = self.clock() - self.start
@@ -256,6 +265,8 @@ class _Cycle:
             trajectory = StopTrajectory.plan(*predicted, t_wc)
         names = tuple(getattr(self.model, "capsule_names", DEFAULT_ROBOT_CAPSULES))
         closest = _closest(check, pairs, humans, names)
+        if closest is not None and isinstance(zones, PflZones):
+            closest = self._pfl_closest(closest, check, zones, q_meas, dq_meas)
         zone_k, sep_k = _per_capsule(zones, check)
         return CycleResult(
             decision=decision,
@@ -300,7 +311,7 @@ class _Cycle:
         )
 
     # ----- inputs ---------------------------------------------------------------------------------------
-    def _joint_state(self, t0: float) -> tuple[np.ndarray | None, np.ndarray | None, float]:
+    def joint_state(self, t0: float) -> tuple[np.ndarray | None, np.ndarray | None, float]:
         """Measured (q, dq) if usable (finite, shape (7,)), their age; faults for anything unsafe."""
         inp, lim = self.inputs, self.params.timing.joint_state_max_age_s
         if inp.joint_state_error:
@@ -333,7 +344,7 @@ class _Cycle:
             )
         return q, dq, age
 
-    def _humans(self, t0: float) -> tuple[HumanCapsules, float]:
+    def humans(self, t0: float) -> tuple[HumanCapsules, float]:
         """Human capsules of the latest skeletons and their age; faults for anything unsafe."""
         inp, timing = self.inputs, self.params.timing
         if inp.skeleton_error:
@@ -379,7 +390,7 @@ class _Cycle:
         self.notes.extend(tracked.notes)
         return tracked.humans, age
 
-    def _robot_pairs(self, robot_q, humans: HumanCapsules):
+    def robot_pairs(self, robot_q, humans: HumanCapsules):
         """Robot capsules at ``robot_q`` (NaN when unknown) and their closest points to every human capsule."""
         if robot_q is None:
             return np.full((4, 2, 3), np.nan), None
@@ -398,7 +409,7 @@ class _Cycle:
             return None, f"reference [{ref.start_s:.3f}, {ref.end_s:.3f}] s misses {t_end:.3f} s"
         return ref, ""
 
-    def _predict(self, t_start: float, q, dq) -> tuple[tuple | None, str]:
+    def predict(self, t_start: float, q, dq) -> tuple[tuple | None, str]:
         """State at t0 + t_r: on the reference if usable, else from the measured state (constant velocity)."""
         t0 = t_start - self.params.timing.reaction_time_s
         ref, why = self._usable_reference(t0, t_start)
@@ -428,7 +439,7 @@ class _Cycle:
         return True
 
     # ----- stop, zones, decision ------------------------------------------------------------------------
-    def _plan(self, predicted, t_wc: float):
+    def plan(self, predicted, t_wc: float):
         """(trajectory, strategy result, solve time): the strategy's stop, or t_s,wc on a fault."""
         if predicted is None:
             return None, None, 0.0
@@ -475,7 +486,8 @@ class _Cycle:
         if ref is not None:
             state = ref.state_at(t0 + lead)
             # the lead motion's states; their velocities with the stop's (``_zones``: one batch)
-            motion = lead_states(ref.state_at, t0, lead, nodes) if p.approach == "optimal" else None
+            per_pair = p.approach in PER_PAIR_APPROACHES
+            motion = lead_states(ref.state_at, t0, lead, nodes) if per_pair else None
         elif q is not None:
             dt = t0 + lead - float(self.inputs.joint_state_stamp_s)
             state = (q + dq * dt, dq.copy(), np.zeros_like(q))
@@ -492,7 +504,8 @@ class _Cycle:
         return res.trajectory, motion, float(res.solve_time_s)
 
     def _zones(self, trajectory, pairs, r_v: np.ndarray, lead: float, lead_motion) -> Zones:
-        """Table I for the configured approach (the static zones when no stop could be planned)."""
+        """Table I for the configured approach (the static zones when no stop could be planned); Approach 5
+        cuts Approach 1's zones per pair where the robot is slow enough (``pfl_zones``)."""
         p = self.params
         approach = p.approach
         if trajectory is None:
@@ -500,13 +513,44 @@ class _Cycle:
         kin, states = None, lead_motion if isinstance(lead_motion, LeadStates) else None
         if states is not None:
             lead_motion = None  # computed with the stop's kinematics (none for the static zones)
+        lead_speed = None
         if approach != "static":
-            kin, motion = stop_and_lead_kinematics(self.model, trajectory, p.zones.quadrature_nodes, states)
-            lead_motion = lead_motion if states is None else motion
+            kin, lead_speed = stop_and_lead_speeds(self.model, trajectory, p.zones.quadrature_nodes, states)
+            lead_motion = lead_motion if states is None else states.weights_s @ lead_speed
         t_s = trajectory.stop_time_s if trajectory is not None else p.stop_time.t_s_wc_s
         directions = pairs.directions() if pairs is not None else None
-        return size_zones(
+        zones = size_zones(
             approach, p.zones, r_v, lead, t_s, p.stop_time.t_s_wc_s, kin, directions, lead_motion
+        )
+        if approach != "pfl_scaling" or directions is None:
+            return zones
+        if (
+            states is not None
+        ):  # the lead at its nodes; else constant: the measured speed, Table I's start speed
+            horizon = horizon_speeds(lead, t_s, states.weights_s, lead_speed, kin, directions)
+        else:
+            speed = lead_motion / lead if lead_motion is not None else endpoint_speed(kin.start_velocity_m_s)
+            horizon = horizon_speeds(lead, t_s, None, speed, kin, directions)
+        limits = capsule_limits(p.contact, float(self.model.moving_mass_kg))
+        _, v_perm = limits.of(self._human_names)
+        return cut_zones(
+            zones, horizon, np.asarray(v_perm), p.contact.speed_margin, p.zones.v_h_m_s, p.zones.xi_m, r_v
+        )
+
+    def _pfl_closest(self, closest: ClosestPair, check, zones: PflZones, q, dq) -> ClosestPair:
+        """The closest pair with its body region, v_perm and the robot capsule's speed at the joint state."""
+        p = self.params
+        k, j = np.unravel_index(np.argmin(check.margin), check.margin.shape)
+        regions, _ = capsule_limits(p.contact, float(self.model.moving_mass_kg)).of(self._human_names)
+        speed = float("nan")
+        if q is not None and dq is not None:
+            velocity = self.model.capsule_points_and_velocities(q, dq)[1]
+            speed = float(endpoint_speed(velocity)[k])
+        return replace(
+            closest,
+            body_region=regions[j],
+            permissible_speed_m_s=float(zones.permissible_speed_m_s[j]),
+            robot_speed_m_s=speed,
         )
 
     def _decide(self, check: _PairCheck, humans: HumanCapsules) -> str:
@@ -550,9 +594,26 @@ def _check_pairs(
     return _PairCheck(
         distance=pairs.distance_m,
         radius=zones.radius_m,
-        margin=pairs.distance_m - zones.radius_m - r_h - np.asarray(allowance_m)[None, :],
+        margin=pairs.distance_m - zones.radius_m - r_h - _per_pair(allowance_m),
         clearance=pairs.distance_m - r_v[:, None] - r_h,
     )
+
+
+def _per_pair(allowance_m) -> np.ndarray:
+    """The allowance per human capsule (m,) as a row (1, m); per pair (k, m) as it is (Approach 5)."""
+    a = np.asarray(allowance_m)
+    return a if a.ndim == 2 else a[None, :]
+
+
+def _allowance(p: SupervisorParams, zones: Zones, names, lead: float, ages) -> np.ndarray:
+    """``zones.human_allowance_m`` over the zones' horizon: L + t_s' (m,), or per pair t_perm (k, m) for
+    Approach 5: the arms' extra speed over the time the zone covers, plus the age term (the same floats
+    where t_perm = L + t_s': addition commutes)."""
+    if not isinstance(zones, PflZones):
+        return human_allowance_m(p.zones, names, lead, zones.stop_time_s, ages)
+    age_term = human_allowance_m(p.zones, names, 0.0, 0.0, ages)
+    extra = capsule_speed_m_s(p.zones, names) - p.zones.v_h_m_s
+    return age_term[None, :] + extra[None, :] * zones.permitted_time_s
 
 
 def _closest(check: _PairCheck, pairs, humans: HumanCapsules, names) -> ClosestPair | None:
@@ -585,7 +646,7 @@ def _min(x: np.ndarray) -> float:
     return float(x.min()) if x.size else float("inf")
 
 
-def _crash_result(inputs, params: SupervisorParams, model, exc: Exception, elapsed: float) -> CycleResult:
+def crash_result(inputs, params: SupervisorParams, model, exc: Exception, elapsed: float) -> CycleResult:
     """A fault result for an exception that escaped the cycle.
 
     No stop trajectory: a stop planned from an unverified state could be discontinuous; the executor stops
@@ -636,172 +697,6 @@ def _crash_result(inputs, params: SupervisorParams, model, exc: Exception, elaps
         solve_time_s=0.0,
         cycle_time_s=elapsed,
     )
-
-
-# ----- what persists between cycles --------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class SupervisorState:
-    """State carried from cycle to cycle.
-
-    ``engaged``: a stop is engaged, or the robot has not been cleared since start-up (the supervisor starts
-    engaged: the robot moves only after the check has passed for the hold time); ``stop_sent``: a stop
-    trajectory was published during the current engagement; ``stops_requested``: stop trajectories
-    published since start (R-STOPS).
-    """
-
-    prev_stop_time_s: float
-    gate: ResumeGate
-    engaged: bool = True
-    stop_sent: bool = False
-    stops_requested: int = 0
-    stop_zone_radius_m: tuple[float, ...] | None = None  # r_sz per robot capsule when the stop was engaged
-    tracks: PeopleTracks = PeopleTracks()  # the person tracker (``person_tracking``)
-
-    @classmethod
-    def initial(cls, params: SupervisorParams) -> SupervisorState:
-        """Start-up: engaged (not cleared), previous t_s = t_s,wc (IPOPT's first warm start)."""
-        return cls(prev_stop_time_s=params.stop_time.t_s_wc_s, gate=ResumeGate(params.resume))
-
-
-@dataclass(frozen=True)
-class StepOutput:
-    """One cycle as the node publishes it (SafetyStatus fields and whether to publish the stop)."""
-
-    result: CycleResult
-    state: SupervisorState  # after this cycle
-    state_name: str  # "clear" | "stop" | "hold" | "fault" (SafetyStatus.state_name)
-    state_code: int  # SafetyStatus.STATE_* (0 clear, 1 stop, 2 hold, 3 fault)
-    stop_requested: bool  # publish result.stop_trajectory (start time result.stop_start_s) this cycle
-    clear_to_resume: bool
-    stops_requested: int
-    held_for_s: float  # how long the check has passed without interruption
-    hold_reason: str = ""  # why a passing check does not clear the robot yet ("" otherwise)
-    speed_override: float = 1.0  # /ssm/speed_override (Approach 4; 1 = the nominal rate)
-
-
-def advance(state: SupervisorState, result: CycleResult, dq_rad_s) -> StepOutput:
-    """The state machine after one cycle (pure).
-
-    - the check fails (stop or fault) while the robot is cleared: publish the stop, engage;
-    - it fails while engaged: keep the engaged stop (no new one), reset the hold timer; but if no stop was
-      sent in this engagement (start-up) and the robot is moving, publish one;
-    - it passes while engaged: HOLD until it has passed for the hold time and the robot is at rest, then
-      clear (resume);
-    - it passes while cleared: CLEAR.
-    """
-    passed = result.decision == DECISION_CLEAR
-    hold_reason = ""
-    if (
-        passed
-        and state.engaged
-        and state.stop_zone_radius_m is not None
-        and state.gate.params.keep_stop_zones
-    ):
-        margin = _margin_with_zones(result, np.asarray(state.stop_zone_radius_m))
-        if margin < 0.0:
-            passed = False
-            hold_reason = f"a person is still inside the zones of the stopped motion (margin {margin:.3f} m)"
-    prev_ts = result.stop_result.stop_time_s if result.stop_result is not None else state.prev_stop_time_s
-    gate, clear_now = state.gate.update(result.t0_s, passed, dq_rad_s)
-    at_rest = _at_rest(dq_rad_s, state.gate.params.rest_speed_rad_s)
-    can_stop = result.stop_trajectory is not None
-    publish, engaged, stop_sent = False, state.engaged, state.stop_sent
-    if not passed:
-        if not state.engaged:  # the robot was cleared: stop it
-            publish = can_stop
-        else:  # already engaged: a new stop only if none was sent and the robot moves anyway
-            publish = can_stop and not state.stop_sent and not at_rest
-        engaged, stop_sent = True, state.stop_sent or publish
-        name = "fault" if result.decision == DECISION_FAULT else "stop"
-    elif engaged and not clear_now:
-        name = "hold"
-    else:
-        engaged, stop_sent, name = False, False, "clear"
-    stop_zone = state.stop_zone_radius_m if engaged else None
-    if publish and result.decision == DECISION_STOP:  # a violation (not a fault): remember its zones
-        stop_zone = tuple(float(x) for x in result.zone_radius_m)
-    new_state = replace(
-        state,
-        prev_stop_time_s=float(prev_ts),
-        gate=gate,
-        engaged=engaged,
-        stop_sent=stop_sent,
-        stops_requested=state.stops_requested + int(publish),
-        stop_zone_radius_m=stop_zone,
-        tracks=result.tracks,
-    )
-    return StepOutput(
-        result=result,
-        state=new_state,
-        state_name=name,
-        state_code=STATE_NAMES.index(name),
-        stop_requested=publish,
-        clear_to_resume=name == "clear",
-        stops_requested=new_state.stops_requested,
-        held_for_s=gate.held_for_s(result.t0_s),
-        hold_reason=hold_reason,
-        speed_override=result.speed_override,
-    )
-
-
-def _margin_with_zones(result: CycleResult, zone_radius_m: np.ndarray) -> float:
-    """Smallest pair margin when each robot capsule's zone is at least ``zone_radius_m`` (k,)."""
-    if result.pair_zone_margin_m.size == 0:
-        return float("inf")
-    radius = result.pair_zone_radius_m
-    bigger = np.maximum(radius, zone_radius_m[:, None])
-    return float((result.pair_zone_margin_m + radius - bigger).min())
-
-
-def _at_rest(dq_rad_s, threshold: float) -> bool:
-    try:
-        dq = np.asarray(dq_rad_s, dtype=float)
-        return bool(np.isfinite(dq).all() and np.linalg.norm(dq) < threshold)
-    except (TypeError, ValueError):
-        return False
-
-
-class Supervisor:
-    """The supervisory controller without ROS: params, robot model, strategy and the persistent state.
-
-    ``step(inputs)`` = ``supervise`` + ``advance``. Used by the node (which only converts messages) and by
-    the in-process study.
-    """
-
-    def __init__(self, params: SupervisorParams, model=None, strategy=None):
-        from ssm_supervisor.robot_model import PandaModel
-        from ssm_supervisor.stop_time import make_strategy
-
-        self.params = params
-        self.model = model if model is not None else PandaModel(friction=params.stop_time.friction)
-        self.strategy = (
-            strategy
-            if strategy is not None
-            else make_strategy(params.strategy_name, self.model, params.stop_time)
-        )
-        self.state = SupervisorState.initial(params)
-        self.scaler = None  # Approach 4: the speed override's search and hysteresis (speed_scaling.py)
-        if params.approach == "speed_scaling":
-            from ssm_supervisor.speed_scaling import SpeedScaler
-
-            self.scaler = SpeedScaler(params)
-
-    def step(self, inputs: CycleInputs, clock: Callable[[], float] = time.perf_counter) -> StepOutput:
-        """Run one cycle at ``inputs.t0_s`` and advance the state."""
-        state = self.state
-        if self.scaler is not None:  # Approach 4: Approach 1's check on candidate overrides
-            result = self.scaler.supervise(
-                inputs, self.model, self.strategy, state.prev_stop_time_s, clock, state.tracks
-            )
-        else:
-            result = supervise(
-                inputs, self.params, self.model, self.strategy, state.prev_stop_time_s, clock, state.tracks
-            )
-        out = advance(self.state, result, inputs.dq_rad_s)
-        self.state = out.state
-        return out
 
 
 def no_people() -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -53,7 +53,7 @@ from fluency_logger.ros_time import stamp_to_s
 from ssm_supervisor import input_checks, path_preview_msg, topics
 from ssm_supervisor.capsule_markers import capsule_cylinder
 from ssm_supervisor.capsules import SkeletonError, reorder_keypoints
-from ssm_supervisor.cycle import CycleResult, StepOutput, Supervisor, no_people
+from ssm_supervisor.cycle import CycleResult, no_people
 from ssm_supervisor.input_buffer import (
     GIVE_UP,
     JOINT_STATES,
@@ -84,6 +84,7 @@ from ssm_supervisor.params import (
 from ssm_supervisor.params_node import declare_parameters
 from ssm_supervisor.reference import ReferenceWindow, ReferenceWindowError, window_from_cdr
 from ssm_supervisor.robot_model import JOINT_NAMES
+from ssm_supervisor.supervisor import StepOutput, Supervisor
 
 STOP_SAMPLE_PERIOD_S = 0.005  # stop trajectory points every 5 ms (exact reconstruction: quintic)
 WARN_THROTTLE_S = 2.0
@@ -295,7 +296,7 @@ class SupervisorNode(Node):
         # leaves its error text behind for the next unrelated rclpy error: the old "sample of
         # /joint_states dropped: ... Skeletons_").
         self._limits = input_limits(self)
-        self.scaling = self.params.approach == "speed_scaling"
+        self.scaling = self.params.speed_override
         self._spun_subs = {  # input name (``input_buffer``) -> (topic, subscription, convert)
             name: (topic, self.create_subscription(msg_type, topic,
                                                    lambda m, n=name: self._spun_sample(n, m), latest, raw=True),
@@ -547,7 +548,7 @@ class SupervisorNode(Node):
             cycle_ms = (time.perf_counter() - wall_start) * 1e3
             self.status_pub.publish(self._status(out, t0, reaction_ms, cycle_ms))
             self._last_status_t0 = t0
-            if self.params.approach == "speed_scaling":  # every cycle (20 Hz); Approaches 1-3 send none
+            if self.params.speed_override:  # every cycle (20 Hz); Approaches 1-3 send none
                 self.override_pub.publish(Float64(data=float(out.speed_override)))
             if self._cycles % self._marker_every == 0 or out.stop_requested:
                 self.marker_pub.publish(self._markers(out, t0))
@@ -604,6 +605,9 @@ class SupervisorNode(Node):
             c = r.closest
             status.closest_robot_capsule, status.closest_human_capsule = c.robot_capsule, c.human_capsule
             status.closest_person_id = c.person_id
+            status.closest_body_region = c.body_region
+            status.closest_permissible_speed_m_s = float(c.permissible_speed_m_s)
+            status.closest_robot_speed_m_s = float(c.robot_speed_m_s)
             status.closest_point_robot = Point(x=float(c.point_robot_m[0]), y=float(c.point_robot_m[1]),
                                                z=float(c.point_robot_m[2]))  # fmt: skip
             status.closest_point_human = Point(x=float(c.point_human_m[0]), y=float(c.point_human_m[1]),
@@ -675,12 +679,13 @@ HELP = """usage: supervisor [--help] [--ros-args [--params-file FILE] [-p name:=
 
 The 20 Hz SSM supervisory controller (ssm_supervisor). Every parameter below is typed; without a
 parameter file the packaged {packaged} gives them all (Approach 1), a parameter file given must hold every
-one (the files of ssm_bringup/config: optimal.yaml, linear_search.yaml, static.yaml, speed_scaling.yaml).
+one (the files of ssm_bringup/config: optimal.yaml, linear_search.yaml, static.yaml, speed_scaling.yaml,
+pfl_scaling.yaml).
 Sim time only: lockstep_skeleton_lag_s (default 0.0 = off), lockstep_timeout_s (1.0 s).
 Real time only: realtime_priority (SCHED_FIFO of the cycle, default 19; 0 = none). Both:
 marker_every_cycles (/ssm/markers every this many cycles and with every stop, default 2).
 
-topics: subscribes {js}, {ref}, {sk} (speed_scaling: also {pv}); publishes {st}, {stop}, {mk}
+topics: subscribes {js}, {ref}, {sk} (speed_scaling, pfl_scaling: also {pv}); publishes {st}, {stop}, {mk}
 
 parameters:
 {params}

@@ -41,6 +41,8 @@ from fluency_logger.node_params import (
     typed_value,
 )
 from fluency_logger.node_params import flatten as flatten
+from ssm_supervisor.approaches import APPROACH_NUMBERS, SPEED_OVERRIDE_APPROACHES
+from ssm_supervisor.body_regions import BodyRegionError, ContactParams, validate_contact
 from ssm_supervisor.capsules import CapsuleParams
 from ssm_supervisor.feasibility import FEASIBILITY_MODES
 from ssm_supervisor.person_tracking import TrackingParams
@@ -48,7 +50,7 @@ from ssm_supervisor.resume_gate import ResumeParams
 from ssm_supervisor.robot_model import FRICTION_MODELS
 from ssm_supervisor.speed_scaling_params import SpeedScalingParams, validate_speed_scaling
 from ssm_supervisor.stop_time import StopTimeParams
-from ssm_supervisor.zones import APPROACH_NUMBERS, ZoneParams
+from ssm_supervisor.zones import ZoneParams
 
 NODE_NAME = "supervisor"
 BRINGUP_PACKAGE = "ssm_bringup"  # owner of the packaged parameter files (config/)
@@ -81,7 +83,7 @@ class TimingParams:
 class SupervisorParams:
     """All supervisor parameters."""
 
-    approach: str  # "optimal" (Approach 1), "linear_search" (2), "static" (3), "speed_scaling" (4)
+    approach: str  # "optimal" (1), "linear_search" (2), "static" (3), "speed_scaling" (4), "pfl_scaling" (5)
     solver: str  # Approach 1: "exact" or "ipopt"
     timing: TimingParams
     zones: ZoneParams
@@ -89,7 +91,8 @@ class SupervisorParams:
     resume: ResumeParams
     stop_time: StopTimeParams
     tracking: TrackingParams
-    speed_scaling: SpeedScalingParams  # Approach 4 (speed_scaling.py); the same in every file
+    speed_scaling: SpeedScalingParams  # Approaches 4 and 5 (speed_scaling.py); the same in every file
+    contact: ContactParams  # Approach 5 (body_regions.py, pfl_zones.py); the same in every file
 
     @property
     def approach_number(self) -> int:
@@ -103,9 +106,14 @@ class SupervisorParams:
         return self.timing.reaction_time_s + period
 
     @property
+    def speed_override(self) -> bool:
+        """The approach commands a speed override (Approaches 4 and 5, ``speed_scaling.SpeedScaler``)."""
+        return self.approach in SPEED_OVERRIDE_APPROACHES
+
+    @property
     def strategy_name(self) -> str:
         """Name for ``stop_time.make_strategy``: optimal_exact, optimal_ipopt, linear_search or static."""
-        if self.approach == "speed_scaling":  # Approach 4 checks with Approach 1's exact solver
+        if self.speed_override:  # Approaches 4 and 5 check with Approach 1's exact solver
             return "optimal_exact"
         return f"optimal_{self.solver}" if self.approach == "optimal" else self.approach
 
@@ -128,6 +136,7 @@ GROUPS: tuple[tuple[str, type], ...] = (
     ("stop_time", StopTimeParams),
     ("tracking", TrackingParams),
     ("speed_scaling", SpeedScalingParams),
+    ("contact", ContactParams),
 )
 
 
@@ -287,11 +296,15 @@ def validate(p: SupervisorParams) -> None:
     _validate_tracking(p.tracking, p.zones)
     validate_speed_scaling(p.speed_scaling, _require)
     _require(
-        p.approach != "speed_scaling" or p.solver == "exact",
+        not p.speed_override or p.solver == "exact",
         "solver",
-        "exact for approach speed_scaling (Approach 4 uses Approach 1's exact solver)",
+        f"exact for approach {p.approach} (Approaches 4 and 5 use Approach 1's exact solver)",
         p.solver,
     )
+    try:
+        validate_contact(p.contact, _require)
+    except BodyRegionError as exc:
+        raise ParameterError(f"contact.limits_file: {exc}") from exc
 
 
 def _validate_tracking(t: TrackingParams, z: ZoneParams) -> None:

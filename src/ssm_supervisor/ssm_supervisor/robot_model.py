@@ -398,6 +398,11 @@ class PandaModel:
         q = _check_vector("q", q)
         return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
 
+    @property
+    def moving_mass_kg(self) -> float:
+        """M of ISO/TS 15066 A.4: the mass of every body the joints move (links 1..7 with the hand), kg."""
+        return float(sum(self.model.inertias[j].mass for j in range(1, self.model.njoints)))
+
     def mass_matrix(self, q) -> np.ndarray:
         """Joint-space inertia matrix M(q) (7, 7) [kg m^2]."""
         q = _check_vector("q", q)

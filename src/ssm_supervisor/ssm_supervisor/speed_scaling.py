@@ -64,7 +64,7 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
-from ssm_supervisor.cycle import _crash_result, _Cycle, supervise
+from ssm_supervisor.cycle import DECISION_CLEAR, DECISION_FAULT, DECISION_STOP, Cycle, crash_result, supervise
 from ssm_supervisor.faults import FaultCode
 from ssm_supervisor.params import SupervisorParams
 from ssm_supervisor.person_tracking import PeopleTracks
@@ -301,12 +301,12 @@ class _CachedStrategy:
         return self._cache[key]
 
 
-# The steps of cycle._Cycle that no candidate changes (module docstring, "Cost per cycle"): they depend on the
+# The steps of cycle.Cycle that no candidate changes (module docstring, "Cost per cycle"): they depend on the
 # inputs and on the parameters other than the lead time (the same for all candidates), and the prediction on
 # the two reference samples around t0 + t_r (the same for all candidates when t0 + t_r is a sample time, as
 # with the defaults: alpha acts from t0 + t_r on). Each is remembered under what it depends on besides those
 # (``_memo_key``), so that a candidate whose samples differ there gets its own (the result stays exact).
-SHARED_STEPS = ("_joint_state", "_humans", "_predict", "_plan", "_robot_pairs")
+SHARED_STEPS = ("joint_state", "humans", "predict", "plan", "robot_pairs")
 
 
 def _arrays_key(value) -> tuple:
@@ -317,9 +317,9 @@ def _arrays_key(value) -> tuple:
     return tuple(np.asarray(x, dtype=float).tobytes() for x in items)
 
 
-def _memo_key(cycle: _Cycle, name: str, args) -> tuple:
+def _memo_key(cycle: Cycle, name: str, args) -> tuple:
     """What the step ``name`` reads that may differ between the candidates of one cycle."""
-    if name == "_predict":  # the reference window: its start (age), cover, and the samples around t0 + t_r
+    if name == "predict":  # the reference window: its start (age), cover, and the samples around t0 + t_r
         ref, t = cycle.inputs.reference, float(args[0])
         if ref is None:
             return (None,)
@@ -331,14 +331,14 @@ def _memo_key(cycle: _Cycle, name: str, args) -> tuple:
             ref.start_s,
             *_arrays_key((times[i : i + 2], ref.q[i : i + 2], ref.dq[i : i + 2], ref.ddq[i : i + 2])),
         )
-    if name in ("_plan", "_robot_pairs"):  # the predicted state, the configuration of the robot capsules
+    if name in ("plan", "robot_pairs"):  # the predicted state, the configuration of the robot capsules
         return _arrays_key(args[0])
     return ()
 
 
 @dataclass
-class _SharedStepsCycle(_Cycle):
-    """``cycle._Cycle`` whose ``SHARED_STEPS`` run once per supervisor cycle: the first candidate runs them
+class _SharedStepsCycle(Cycle):
+    """``cycle.Cycle`` whose ``SHARED_STEPS`` run once per supervisor cycle: the first candidate runs them
     and records in ``memo`` what each returned and added (faults, notes, the person tracks); the others replay
     that. What is left per candidate is its own: the sizing stop (state at t0 + L, lead motion, solve), the
     zones, the allowances and the pair check, so a candidate's result is the one ``cycle.supervise`` gives."""
@@ -347,7 +347,7 @@ class _SharedStepsCycle(_Cycle):
 
 
 def _shared_step(name: str):
-    step = getattr(_Cycle, name)
+    step = getattr(Cycle, name)
 
     def method(self, *args):
         key = (name, *_memo_key(self, name, args))
@@ -364,7 +364,7 @@ def _shared_step(name: str):
         return value
 
     method.__name__ = method.__qualname__ = name
-    method.__doc__ = f"``_Cycle.{name}``, once per supervisor cycle (``_SharedStepsCycle``)."
+    method.__doc__ = f"``Cycle.{name}``, once per supervisor cycle (``_SharedStepsCycle``)."
     return method
 
 
@@ -372,7 +372,7 @@ for _name in SHARED_STEPS:
     setattr(_SharedStepsCycle, _name, _shared_step(_name))
 
 
-class _CycleRunner:
+class CycleRunner:
     """run(reference, params): the CycleResult of ``cycle.supervise`` on ``inputs`` with ``reference`` (None:
     the inputs' own) and ``params`` (the base parameters, or them with a longer lead time), on the clock of
     the search (never an overrun: the scaler checks the whole cycle's time). ``reuse``: the shared steps once
@@ -405,7 +405,7 @@ class _CycleRunner:
         try:
             return cycle.run()
         except Exception as exc:  # as cycle.supervise: never raises
-            return replace(_crash_result(inp, params, self.model, exc, 0.0), tracks=self.tracks)
+            return replace(crash_result(inp, params, self.model, exc, 0.0), tracks=self.tracks)
 
 
 def _no_time() -> float:
@@ -426,8 +426,6 @@ class SpeedScaler:
 
     def supervise(self, inputs, model, strategy, prev_stop_time_s, clock=time.perf_counter, tracks=None):
         """One cycle (module docstring): the CycleResult of the chosen alpha, with ``speed_override`` set."""
-        from ssm_supervisor.cycle import DECISION_CLEAR, DECISION_FAULT, DECISION_STOP
-
         p, sp = self.params, self.params.speed_scaling
         start = clock()
         self._clock, self._start = clock, start
@@ -435,7 +433,7 @@ class SpeedScaler:
         cached = _CachedStrategy(strategy)
         self.checks = 0
 
-        runner = _CycleRunner(inputs, model, cached, prev_stop_time_s, tracks, self.reuse)
+        runner = CycleRunner(inputs, model, cached, prev_stop_time_s, tracks, self.reuse)
 
         def run(reference, params):
             self.checks += 1
@@ -478,9 +476,12 @@ class SpeedScaler:
         )
 
     def _base(self) -> SupervisorParams:
-        """The parameters with approach "optimal" (the checks' own), made once per ``params``."""
+        """The parameters of the checks, made once per ``params``: approach "optimal" (Approach 4: Approach 1's
+        check), or "pfl_scaling" as it is (Approach 5: Approach 1's check with the zones cut where the robot
+        is slow enough for the body region, ``pfl_zones``)."""
         if self.__dict__.get("_base_of") is not self.params:
-            self._base_params, self._base_of = replace(self.params, approach="optimal"), self.params
+            check = "pfl_scaling" if self.params.approach == "pfl_scaling" else "optimal"
+            self._base_params, self._base_of = replace(self.params, approach=check), self.params
         return self._base_params
 
     def _without_preview(self, inputs) -> float:
@@ -601,7 +602,7 @@ class _CandidateCheck:
             window = candidate_reference(self.inputs.path_preview, schedule, self.t0, horizon, self._grid)
             self._windows[id(schedule)] = (schedule, window)
         nodes, _ = gauss_legendre(self.t0, self.t0 + lead_s, self.base.zones.quadrature_nodes)
-        # what the cycle reads: t0 + t_r (``_predict``), the lead-motion nodes and t0 + L (``_sizing_stop``)
+        # what the cycle reads: t0 + t_r (``predict``), the lead-motion nodes and t0 + L (``_sizing_stop``)
         window.prepare([self.t_apply, *nodes, self.t0 + lead_s])
         return window
 

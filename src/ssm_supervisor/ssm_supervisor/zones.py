@@ -61,10 +61,11 @@ from typing import Protocol
 
 import numpy as np
 
+from ssm_supervisor.approaches import APPROACH_NUMBERS
 from ssm_supervisor.capsules import ARM_SPEED_CAPSULES
 
-# speed_scaling (issue 14) sizes its zones as Approach 1 (speed_scaling.py checks with approach "optimal")
-APPROACH_NUMBERS: dict[str, int] = {"optimal": 1, "linear_search": 2, "static": 3, "speed_scaling": 4}
+# speed_scaling (issue 14) sizes its zones as Approach 1 (speed_scaling.py checks with approach "optimal");
+# pfl_scaling (issue 23) too, cut where the robot is slow enough (pfl_zones.py)
 
 
 class ZoneError(ValueError):
@@ -209,14 +210,23 @@ def stop_and_lead_kinematics(
 ) -> tuple[StopKinematics, np.ndarray | None]:
     """``stop_kinematics`` and, with ``lead``, the lead motion of its states (``lead_motion_m``; else None),
     from one batch of velocities (each state's the same as alone: the model computes state by state)."""
+    kin, speeds = stop_and_lead_speeds(model, trajectory, n_nodes, lead)
+    return kin, None if lead is None else lead.weights_s @ speeds
+
+
+def stop_and_lead_speeds(
+    model: CapsuleKinematics, trajectory, n_nodes: int, lead: LeadStates | None
+) -> tuple[StopKinematics, np.ndarray | None]:
+    """``stop_kinematics`` and, with ``lead``, the end-point speed v_s,k at each lead state ((n_L, k); else
+    None): one batch of velocities, as ``stop_and_lead_kinematics``."""
     times, weights = stop_quadrature(trajectory.stop_time_s, n_nodes)
     q, dq, _ = trajectory.state(times)
     Q = np.vstack((trajectory.q_i[None], q) + (() if lead is None else (lead.q,)))
     dQ = np.vstack((trajectory.dq_i[None], dq) + (() if lead is None else (lead.dq,)))
     vel = _velocities(model, Q, dQ)
     n = times.shape[0] + 1
-    motion = None if lead is None else lead.weights_s @ endpoint_speed(vel[n:])
-    return StopKinematics(vel[0], times, weights, vel[1:n]), motion
+    speeds = None if lead is None else endpoint_speed(vel[n:])
+    return StopKinematics(vel[0], times, weights, vel[1:n]), speeds
 
 
 def _velocities(model: CapsuleKinematics, Q: np.ndarray, dQ: np.ndarray) -> np.ndarray:

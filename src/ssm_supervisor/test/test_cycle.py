@@ -15,9 +15,6 @@ from ssm_supervisor.cycle import (
     DECISION_FAULT,
     DECISION_STOP,
     CycleInputs,
-    Supervisor,
-    SupervisorState,
-    advance,
     no_people,
     supervise,
 )
@@ -27,6 +24,7 @@ from ssm_supervisor.quintic import Quintic
 from ssm_supervisor.reference import ReferenceWindow
 from ssm_supervisor.robot_model import PandaModel
 from ssm_supervisor.stop_time import make_strategy
+from ssm_supervisor.supervisor import Supervisor, SupervisorState, advance
 
 TASK_START_S = 1.0  # the robot rests at waypoint 1 before this time
 W = PAPER_TEST_A_WAYPOINTS

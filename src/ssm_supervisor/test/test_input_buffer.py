@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from ssm_supervisor import input_buffer as ib
-from ssm_supervisor.cycle import Supervisor
 from ssm_supervisor.params import ParameterError, load_params, packaged_params_file
+from ssm_supervisor.supervisor import Supervisor
 
 
 def test_usable_sample_takes_the_newest_before_t0_and_holds_the_one_of_t0() -> None:

@@ -194,9 +194,10 @@ def test_the_horizon_covers_every_path_time_the_search_asks_for(person) -> None:
     sys.path.insert(0, str(Path(__file__).parent))
     from geometry_fixtures import load, standing_person
 
-    from ssm_supervisor.cycle import CycleInputs, Supervisor, no_people
+    from ssm_supervisor.cycle import CycleInputs, no_people
     from ssm_supervisor.reference import ReferenceWindow
     from ssm_supervisor.robot_model import PandaModel
+    from ssm_supervisor.supervisor import Supervisor
 
     sim = scaled_sim("test_A", 11000)
     preview = convert(sim).preview

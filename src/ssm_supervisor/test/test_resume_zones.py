@@ -15,9 +15,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from geometry_fixtures import load
 from test_cycle import inputs_at, run
 
-from ssm_supervisor.cycle import DECISION_CLEAR, DECISION_STOP, SupervisorState, advance
+from ssm_supervisor.cycle import DECISION_CLEAR, DECISION_STOP
 from ssm_supervisor.robot_model import PandaModel
 from ssm_supervisor.stop_time import make_strategy
+from ssm_supervisor.supervisor import SupervisorState, advance
 
 
 @pytest.fixture(scope="module")

@@ -10,12 +10,13 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 from geometry_fixtures import PAPER_TEST_A_WAYPOINTS, SEGMENT_TIME_S, config_path, load, standing_person
 
-from ssm_supervisor.cycle import DECISION_CLEAR, DECISION_STOP, CycleInputs, Supervisor, no_people
+from ssm_supervisor.cycle import DECISION_CLEAR, DECISION_STOP, CycleInputs, no_people
 from ssm_supervisor.params import ParameterError, load_params, with_values
 from ssm_supervisor.quintic import Quintic
 from ssm_supervisor.reference import ReferenceWindow
 from ssm_supervisor.robot_model import PandaModel
 from ssm_supervisor.speed_scaling import PathPreview, _CandidateCheck, candidate_reference
+from ssm_supervisor.supervisor import Supervisor
 from ssm_supervisor.time_scaling import AlphaTransition, ScalingLimits, retarget
 
 W = PAPER_TEST_A_WAYPOINTS

@@ -7,6 +7,7 @@ approaches:
   2: linear_search    # linear search of the stop time (section 2.2.2)
   3: static           # static safety zones, basic ISO/TS 15066 (section 2.2.3)
   4: speed_scaling    # issue 14: slow down instead of stopping (paper section 5's next step; ssm_supervisor README)
+  5: pfl_scaling      # issue 23: SSM with power and force limiting, ISO/TS 15066 Annex A (ssm_supervisor README)
 
 # Tests (section 3.3): the robot's task (panda_sim_bridge task name or YAML file), the human's path
 # (human_tracker floor-plan path name) and the approaches each participant runs.
@@ -14,11 +15,11 @@ tests:
   A:
     task: test_A      # Table III, 3 cycles of 10 s
     path: test_A      # back and forth on a straight line in front of the robot (Fig. 4a)
-    approaches: [1, 2, 3, 4]
+    approaches: [1, 2, 3, 4, 5]
   B:
     task: test_B      # Table IV
     path: test_B      # counter-clockwise around the robot's table (Fig. 4b)
-    approaches: [1, 2, 4]
+    approaches: [1, 2, 4, 5]
 
 participants: 27          # section 3.4
 cohort_seed: 2024         # human_tracker.participants.DEFAULT_COHORT_SEED: the study's fixed cohort
