@@ -303,11 +303,18 @@ def exact_mean(values: np.ndarray) -> float:
     return math.fsum(x.tolist()) / x.size
 
 
+STATE_FAULT = 3  # SafetyStatus.STATE_FAULT
+
+
 def clearance_from_safety(safety: SafetyTrace) -> ClearanceTrace:
-    """The supervisor's min clearance per cycle as a ClearanceTrace."""
-    return ClearanceTrace(
-        np.asarray(safety.t_s, dtype=float), np.asarray(safety.min_clearance_m, dtype=float)
-    )
+    """The supervisor's min clearance per cycle as a ClearanceTrace; NaN (no clearance) in the cycles that
+    faulted: their inputs were rejected (a malformed, unknown or stale skeleton, a bad joint state), so what
+    the supervisor measured there is no clearance of the run (issue 23: fuzzed skeletons gave -0.89 m)."""
+    gap = np.asarray(safety.min_clearance_m, dtype=float)
+    state = np.asarray(safety.state)
+    if state.shape == gap.shape:
+        gap = np.where(state == STATE_FAULT, np.nan, gap)
+    return ClearanceTrace(np.asarray(safety.t_s, dtype=float), gap)
 
 
 def min_clearance_m(clearance: ClearanceTrace, start_s: float, end_s: float) -> float:
@@ -377,14 +384,28 @@ def max_contact_speed_ratio(
 
 def supervisor_contact_traces(safety: SafetyTrace) -> tuple[ClearanceTrace, np.ndarray]:
     """(the violation-gap trace, the speed ratio per cycle) of a bag's SafetyStatus (``contact_rule`` on the
-    closest pair's v_perm and robot speed; Approach 5 only, the strict rule otherwise)."""
-    gap = np.asarray(safety.min_clearance_m, dtype=float)
+    closest pair's v_perm and robot speed; Approach 5 only, the strict rule otherwise; faulted cycles none)."""
+    gap = np.asarray(clearance_from_safety(safety).clearance_m, dtype=float)
     pfl = safety.approach == "pfl_scaling" and len(safety.closest_permissible_speed_m_s) == len(safety)
     v_perm = np.asarray(safety.closest_permissible_speed_m_s, dtype=float) if pfl else None
     speed = np.asarray(safety.closest_robot_speed_m_s, dtype=float) if pfl else np.zeros_like(gap)
     pair = (gap[:, None], speed[:, None], None if v_perm is None else v_perm[:, None])
     trace = ClearanceTrace(np.asarray(safety.t_s, dtype=float), violation_gap_m(*pair))
     return trace, contact_speed_ratio(*pair)
+
+
+def contact_kinds(arrays: RunArrays, params: MetricParams | None = None):
+    """(t, clearance, violation, permitted) per supervisor cycle of a bag: the contacts while the robot moves
+    (``contact_speed_rad_s``) by the supervisor's clearance, as violations or permitted contacts
+    (``contact_rule`` on the closest pair; the faulted cycles have no clearance)."""
+    params = params or load_metric_params()
+    clearance = clearance_from_safety(arrays.safety)
+    violating, _ = supervisor_contact_traces(arrays.safety)
+    t = np.asarray(clearance.t_s, dtype=float)
+    gap = np.nan_to_num(np.asarray(clearance.clearance_m, dtype=float), nan=np.inf)
+    moving = _moving_at(t, arrays.joints, params.contact_speed_rad_s)
+    violation = moving & (gap < 0.0) & (np.asarray(violating.clearance_m) < 0.0)
+    return t, gap, violation, moving & (gap < 0.0) & ~violation
 
 
 def true_runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -533,6 +554,20 @@ def compute_metrics(
         permitted_contacts=n_permitted,
         max_contact_speed_ratio=ratio,
     )
+
+
+def metric_lines(metrics: dict) -> list[str]:
+    """``RunMetrics.as_dict()`` as aligned "name  value" lines: floats with 3 decimals, lists item by item (zone
+    radii are floats, notes strings), anything else as it is."""
+    width = max((len(k) for k in metrics), default=0)
+
+    def shown(value) -> str:
+        return f"{value:.3f}" if isinstance(value, float) else str(value)
+
+    return [
+        f"{key:{width}s}  {', '.join(map(shown, value)) if isinstance(value, list) else shown(value)}"
+        for key, value in metrics.items()
+    ]
 
 
 def _skipped_note(undecodable: dict[str, int], prefix: str = "") -> str:

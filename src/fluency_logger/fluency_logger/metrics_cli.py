@@ -32,6 +32,8 @@ COLUMNS = (
     ("mean_stop_time_s", "t_s[s]", "{:.3f}"),
     ("min_clearance_m", "min_gap[m]", "{:.3f}"),
     ("contacts", "contacts", "{}"),
+    ("violations", "violations", "{}"),  # contact_rule: Approaches 1-4 every contact; 5 above v_perm, head
+    ("permitted_contacts", "permitted", "{}"),
     ("reaction_time_violations", "late_stops", "{}"),
     ("completed", "done", "{}"),
     ("undecodable_total", "skipped", "{}"),  # messages that did not decode (per topic: JSON, stderr)

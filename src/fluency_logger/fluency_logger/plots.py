@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.lines import Line2D
 
-from .metrics import joint_speed_norm
+from .metrics import contact_kinds, joint_speed_norm
 from .traces import RunArrays
 
 PANELS = (
@@ -38,7 +38,8 @@ ZONE_KEYS = ("r_sz1_m", "r_sz2_m", "r_sz3_m", "r_sz4_m")
 
 # One colour per approach, the same in every panel and legend (matplotlib's default cycle: A1 blue, A2 orange,
 # A3 green, A4 red); the paper's mean and SD are drawn in black beside each box.
-APPROACH_COLORS = {1: "#1f77b4", 2: "#ff7f0e", 3: "#2ca02c", 4: "#d62728"}
+APPROACH_COLORS = {1: "#1f77b4", 2: "#ff7f0e", 3: "#2ca02c", 4: "#d62728", 5: "#9467bd"}
+CONTACT_GIDS = {"violation": "contact_violation", "permitted": "contact_permitted"}  # run plot markers
 BOX_ALPHA = 0.45
 BOX_WIDTH = 0.5
 PAPER_OFFSET = 0.38  # x offset of the paper's marker from its box's centre (box positions 1 apart)
@@ -184,6 +185,7 @@ def plot_run(arrays: RunArrays, path: str | Path, title: str = "") -> Path:
         clearance = np.where(np.isfinite(safety.min_clearance_m), safety.min_clearance_m, np.nan)
         axes[0].plot(t, clearance, lw=1)
         axes[0].axhline(0.0, color="r", lw=0.8, ls="--")
+        _contact_markers(axes[0], arrays, t0)
         radii = np.asarray(safety.zone_radius_m, dtype=float)
         for k in range(radii.shape[1] if radii.ndim == 2 else 0):
             name = safety.capsule_names[k] if k < len(safety.capsule_names) else f"capsule {k + 1}"
@@ -209,6 +211,30 @@ def plot_run(arrays: RunArrays, path: str | Path, title: str = "") -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _contact_markers(ax, arrays: RunArrays, t0: float) -> None:
+    """The supervisor's contacts while the robot moves (``metrics.contact_kinds``): violations as red
+    crosses, Approach 5's permitted contacts (below the body region's v_perm) as green dots."""
+    if arrays.joints is None or not len(arrays.joints):
+        return
+    t, gap, violation, permitted = contact_kinds(arrays)
+    for kind, mask, style in (
+        ("violation", violation, {"color": "tab:red", "marker": "x"}),
+        ("permitted", permitted, {"color": "tab:green", "marker": "o"}),
+    ):
+        if mask.any():
+            ax.scatter(
+                t[mask] - t0,
+                gap[mask],
+                s=14,
+                zorder=3,
+                label=f"{kind} contact",
+                gid=CONTACT_GIDS[kind],
+                **style,
+            )
+    if violation.any() or permitted.any():
+        ax.legend(fontsize=8)
 
 
 def _origin(arrays: RunArrays) -> float:

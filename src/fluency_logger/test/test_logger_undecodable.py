@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import json
 import sys
+import warnings
 from pathlib import Path
 
 import pytest
 
 from fluency_logger.bag_reader import read_bag
 from fluency_logger.bag_writer import BagWriter
-from fluency_logger.metrics import compute_metrics
+from fluency_logger.metrics import compute_metrics, metric_lines
 from fluency_logger.metrics_cli import main
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -77,3 +78,32 @@ def test_cli_reports_the_skipped_messages_and_prints_the_metrics(
     assert metrics["undecodable_messages"] == EXPECTED and metrics["undecodable_total"] == 5
     assert metrics["t_time_s"] == pytest.approx(10.0, abs=1e-6)
     assert "/joint_states=2" in (tmp_path / "m.csv").read_text()
+
+
+def test_a_fuzzed_bag_gives_its_metrics_without_warnings(tmp_path: Path) -> None:
+    """Issue 23's live-cell fuzz: undecodable messages, NaN skeletons and the statuses of the cycles that
+    rejected them (faults whose clearance came from garbage): the metrics print, without numpy warnings,
+    and the faulted cycles' clearances do not count."""
+    nan_person = ([(float("nan"),) * 3] * 18, [1.0] * 18)
+    with BagWriter(tmp_path / "fuzz", run_metadata={"approach": "optimal"}) as bag:
+        js = bag.add_topic("/joint_states", "sensor_msgs/msg/JointState")
+        sk = bag.add_topic("/human/skeletons", "ssm_interfaces/msg/Skeletons")
+        st = bag.add_topic("/ssm/status", "ssm_interfaces/msg/SafetyStatus")
+        ts = bag.add_topic("/panda/task_status", "ssm_interfaces/msg/TaskStatus")
+
+        def fuzz(i: int, stamp: int) -> None:
+            if i % 34 == 0:
+                bag.write(sk, lm.skeletons(stamp, [(1, *(nan_person if i % 68 else PERSON))]), stamp)
+            if i % 50 == 25:  # a faulted cycle that measured the garbage
+                bag.write(st, lm.safety_status(stamp, state=3, min_clearance_m=-0.89), stamp)
+            if i % 1000 == 0:
+                bag.write(sk, lm.skeletons(stamp, [(1, *PERSON)])[:40], stamp)  # undecodable
+
+        write_ten_second_run(bag, js, st, ts, each=fuzz)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy's "invalid value" warnings fail the test
+        metrics = compute_metrics(read_bag(tmp_path / "fuzz")).as_dict()
+        printed = "\n".join(metric_lines(metrics))  # what ssm-cell prints after a run
+    assert metrics["min_clearance_m"] == pytest.approx(0.3)  # the good cycles' clearance only
+    assert metrics["undecodable_messages"] == {"/human/skeletons": 11}
+    assert "undecodable messages skipped" in printed and "t_time_s" in printed

@@ -356,8 +356,10 @@ def run_one(spec: RunSpec, metric_params: MetricParams | None = None) -> RunResu
             "camera_frames": len(arrays.human),
         },
         stop_events=loop.stop_events,
-        contact_events=contact_events(
-            clearance, arrays, loop.stop_events, start, end, mp.contact_speed_rad_s
+        contact_events=_rule_per_event(
+            contact_events(clearance, arrays, loop.stop_events, start, end, mp.contact_speed_rad_s),
+            violating,
+            ratios,
         ),
         fault_codes=dict(sorted(loop.fault_codes.items())),
         diagnostics=_all_cycle_means(arrays.safety, start, end),
@@ -371,6 +373,17 @@ def run_one(spec: RunSpec, metric_params: MetricParams | None = None) -> RunResu
 
         result.bag = str(write_run_bag(Path(spec.bag_dir), arrays, loop.published, params, result))
     return result
+
+
+def _rule_per_event(events: list[dict], violating: ClearanceTrace, ratios: np.ndarray) -> list[dict]:
+    """Each contact event with whether it is a violation (``fluency_logger.contact_rule``: a violation-gap
+    instant < 0 within it) and its largest contact speed / v_perm."""
+    t = np.asarray(violating.t_s, dtype=float)
+    for e in events:
+        inside = (t >= e["t_s"]) & (t < e["t_s"] + e["duration_s"])
+        e["violation"] = bool((np.asarray(violating.clearance_m)[inside] < 0.0).any())
+        e["max_contact_speed_ratio"] = float(ratios[inside].max()) if inside.any() else 0.0
+    return events
 
 
 def mean_speed_override(overrides: list[tuple[float, float]], start_s: float, end_s: float) -> float:

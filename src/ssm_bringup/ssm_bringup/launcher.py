@@ -359,16 +359,11 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _print_metrics(metrics: dict) -> None:
+    from fluency_logger.metrics import metric_lines
+
     print("ssm-cell: fluency metrics of the run (fluency_logger):")
-    width = max(len(k) for k in metrics)
-    for key, value in metrics.items():
-        if isinstance(value, float):
-            shown = f"{value:.3f}"
-        elif isinstance(value, list):
-            shown = ", ".join(f"{v:.3f}" for v in value)
-        else:
-            shown = str(value)
-        print(f"  {key:{width}s}  {shown}")
+    for line in metric_lines(metrics):
+        print(f"  {line}")
 
 
 if __name__ == "__main__":

@@ -130,7 +130,7 @@ class Progress:
             self.failed += 1
         else:
             self.stops += int(result["counts"]["stops_engaged"])
-            self.contacts += int(result["safety"]["contacts"])
+            self.contacts += int(result["safety"].get("violations", result["safety"]["contacts"]))
             self.sim_s += float(result["sim_time_s"])
             self.walls.setdefault(key, []).append(float(result["timing"]["wall_s"]))
         if not self.enabled:
@@ -139,7 +139,7 @@ class Progress:
         last = "FAILED" if result is None else f"T-TIME {result['paper']['T_TIME_s']:.1f} s"
         line = (
             f"\r[ssm-study] {done}/{total} runs | {clock_text(elapsed_s)} elapsed | ETA {clock_text(eta)} | "
-            f"stops {self.stops} | contacts {self.contacts}"
+            f"stops {self.stops} | violations {self.contacts}"
             + (f" | failed {self.failed}" if self.failed else "")
             + f" | last: {spec['test']}/A{spec['approach']}/P{spec['participant']:02d} {last}"
         )
@@ -469,7 +469,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     targets = results.get("targets", {"ordering": {}, "approach3_exact_ok": None, "zero_contacts": None})
     print(
         f"ssm-study: orderings reproduced: {sum(targets['ordering'].values())}/{len(targets['ordering'])}; "
-        f"Approach 3 exact: {targets['approach3_exact_ok']}; zero contacts: {targets['zero_contacts']}"
+        f"Approach 3 exact: {targets['approach3_exact_ok']}; zero violations: {targets['zero_contacts']}"
     )
     failed = results.get("failed_runs", [])
     for f in failed:

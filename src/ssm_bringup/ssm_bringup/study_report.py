@@ -6,6 +6,9 @@ C-ACT-WS, R-STOPS). The report has, per test: the means (simulation, paper, rela
 (Delta%, the test the paper's rule picked and its p-value, significance in both, whether the ordering and the
 significance are reproduced), safety (clearances, contacts, stop causes), then every parameter used, every
 choice the paper leaves open, and an explanation of each large difference.
+
+One module past 600 lines: every section formats the same results with the same helpers (``_f``, ``_yes``,
+``LABELS``), and a section is read next to the ones beside it.
 """
 
 from __future__ import annotations
@@ -149,16 +152,19 @@ def pairs_table(name: str, t: dict) -> list[str]:
 
 def safety_table(t: dict) -> list[str]:
     lines = [
-        "| Approach | runs (completed) | min clearance while moving [m] | contacts (runs) | min body-surface "
+        "| Approach | runs (completed) | min clearance while moving [m] | violations (runs) | contacts (runs) | "
+        "permitted contacts, max speed / v_perm | min body-surface "
         "clearance while moving [m] | surface contacts (runs) | stops: zone / fault (fallback) / fault (other) "
         "| late stops | watchdog stops |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for a, s in t["safety"].items():
         c = s["stops_by_cause"]
         lines.append(
             f"| {a} ({APPROACH_NAMES[int(a)]}) | {s['runs']} ({s['completed']}) | "
-            f"{_f(s['min_clearance_moving_m'], digits=3)} | {s['contacts']} ({s['runs_with_contacts']}) | "
+            f"{_f(s['min_clearance_moving_m'], digits=3)} | {s.get('violations', s['contacts'])} "
+            f"({s.get('runs_with_violations', s['runs_with_contacts'])}) | {s['contacts']} ({s['runs_with_contacts']}) | "
+            f"{s.get('permitted_contacts', 0)}, {_f(s.get('max_contact_speed_ratio', 0.0), digits=2)} | "
             f"{_f(s['min_surface_clearance_moving_m'], digits=3)} | {s['surface_contacts']} "
             f"({s['runs_with_surface_contacts']}) | {c.get('zone', 0)} / {c.get('fault_strategy_fallback', 0)} / "
             f"{c.get('fault_other', 0)} | {s['late_stops']} | {s['watchdog_stops']} |"
@@ -195,7 +201,11 @@ def targets_section(results: dict) -> list[str]:
             f"| Test {test}: Approach 3 {LABELS[metric]} = {expected:.3f} {unit} "
             f"exactly | {_yes(v['ok'])} (mean {_f(v['mean'], digits=4)}, std {_f(v['std'], digits=4)}) |"
         )
-    lines.append(f"| Zero contacts while the robot moves, every run | {_yes(tg['zero_contacts'])} |")
+    lines.append(
+        "| Zero violations, every run (`fluency_logger.contact_rule`: no contact while the robot moves for "
+        f"Approaches 1-4; none above the body region's v_perm, none with the head for Approach 5) | "
+        f"{_yes(tg['zero_contacts'])} |"
+    )
     return lines
 
 
@@ -382,8 +392,8 @@ def contacts_section(results: dict) -> list[str]:
         f"{len(events)} contact episode(s) while the robot moved:",
         "",
         "| run | t [s] | duration [s] | deepest overlap [m] | max joint speed [rad/s] | executor state | last stop "
-        "request (t0, t_s, reason) |",
-        "|---|---|---|---|---|---|---|",
+        "request (t0, t_s, reason) | violation (speed / v_perm) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     names = ("running", "stopping", "stopped", "resuming", "done", "error")
     for spec, e in events:
@@ -393,10 +403,18 @@ def contacts_section(results: dict) -> list[str]:
             f"{_f(e['duration_s'], digits=2)} | {_f(e['min_clearance_m'], digits=3)} | "
             f"{_f(e['max_joint_speed_rad_s'], digits=3)} | {names[e['executor_state']]} | "
             f"{_f(last.get('t0_s'), digits=2)}, {_f(last.get('stop_time_s'), digits=3)} s, "
-            f"{(last.get('reason') or '')[:60]} |"
+            f"{(last.get('reason') or '')[:60]} | {_violation_cell(e)} |"
         )
     lines += ["", contact_explanation(results)]
     return lines
+
+
+def _violation_cell(event: dict) -> str:
+    """ "yes" for a violation (``fluency_logger.contact_rule``; every contact of Approaches 1-4), "permitted"
+    for Approach 5's contacts below v_perm; with the largest contact speed / v_perm."""
+    ratio = event.get("max_contact_speed_ratio")
+    tail = f" ({_f(ratio, digits=2)})" if ratio is not None and math.isfinite(ratio) else ""
+    return ("yes" if event.get("violation", True) else "permitted") + tail
 
 
 def contact_explanation(results: dict) -> str:
@@ -608,6 +626,48 @@ def approach4_section(results: dict) -> list[str]:
     return lines
 
 
+# Issue 23's targets for Approach 5: T-TIME at most the paper's Approach 1 mean of each test (Tables V, VI)
+APPROACH5_METRICS = ("T_TIME_s", "R_IDLE_pct", "C_ACT_WS_pct", "R_STOPS_n", MEAN_OVERRIDE)
+
+
+def approach5_section(results: dict) -> list[str]:
+    """Approach 5 (SSM with power and force limiting) against Approaches 1-4 (issue 23): the means of each test,
+    the paper's Approach 1, and the targets (T-TIME <= the paper's Approach 1, every run complete, 0 violations)."""
+    lines: list[str] = []
+    for name, t in results["tests"].items():
+        approaches = [int(a) for a in t["statistics"]["approaches"]]
+        if 5 not in approaches:
+            continue
+        st, comp = t["statistics"]["metrics"], t["comparison"]
+        head = " | ".join(f"A{a} sim" for a in approaches)
+        lines += [
+            f"Test {name}:",
+            "",
+            f"| metric | A1 paper | {head} |",
+            "|---|---|" + "---|" * len(approaches),
+        ]
+        for metric in APPROACH5_METRICS:
+            paper_cell = comp.get(metric, {}).get("approaches", {}).get("1")
+            cells = " | ".join(_f(st[metric]["approaches"][str(a)]["mean"], metric) for a in approaches)
+            paper = _f(paper_cell["paper_mean"], metric) if paper_cell else ""
+            lines.append(f"| {LABELS[metric]} | {paper} | {cells} |")
+        tt = st["T_TIME_s"]["approaches"]["5"]["mean"]
+        paper_tt = comp.get("T_TIME_s", {}).get("approaches", {}).get("1", {}).get("paper_mean")
+        s5 = t["safety"].get("5", {})
+        lines += [
+            "",
+            f"- T-TIME {_f(tt)} s against the paper's Approach 1 {_f(paper_tt)} s: "
+            f"{_yes(paper_tt is not None and tt <= paper_tt)}",
+            f"- runs completed: {s5.get('completed', 0)} of {s5.get('runs', 0)}: "
+            f"{_yes(s5.get('runs') and s5.get('completed') == s5.get('runs'))}",
+            f"- violations (head contacts included): {s5.get('violations', 'n/a')}: {_yes(s5.get('violations') == 0)}; "
+            f"permitted contacts {s5.get('permitted_contacts', 0)}, largest contact speed / v_perm "
+            f"{_f(s5.get('max_contact_speed_ratio', 0.0), digits=2)}",
+            "",
+        ]
+    return lines or ["Approach 5 was not run."]
+
+
 def write_report(results: dict, paper: dict, out: Path, options=None) -> Path:
     """Write ``report.md`` and the box plots into ``out``; returns the report's path."""
     out.mkdir(parents=True, exist_ok=True)
@@ -654,6 +714,15 @@ def write_report(results: dict, paper: dict, out: Path, options=None) -> Path:
         "Issue 14: slow down instead of stopping. The paper has no Approach 4; its Approach 1 is the reference.",
         "",
         *approach4_section(results),
+        "",
+    ]
+    lines += [
+        "## Approach 5 (SSM with power and force limiting) against Approaches 1-4",
+        "",
+        "Issue 23: contact allowed below the body region's permissible speed (ISO/TS 15066 Annex A), none with "
+        "the head; the target is the paper's Approach 1 T-TIME, measured there with the holes issue 13 closed.",
+        "",
+        *approach5_section(results),
         "",
     ]
     lines += ["## Contacts", "", *contacts_section(results), ""]

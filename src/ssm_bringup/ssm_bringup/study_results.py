@@ -234,6 +234,12 @@ def safety_summary(runs: Sequence[RunResult], test: str, approaches: Sequence[in
             "min_clearance_m": low("min_clearance_m"),
             "contacts": sum(int(r.safety["contacts"]) for r in rs),
             "runs_with_contacts": sum(int(r.safety["contacts"]) > 0 for r in rs),
+            "violations": sum(_violations(r) for r in rs),  # fluency_logger.contact_rule
+            "runs_with_violations": sum(_violations(r) > 0 for r in rs),
+            "permitted_contacts": sum(int(r.safety.get("permitted_contacts", 0)) for r in rs),
+            "max_contact_speed_ratio": max(
+                (float(r.safety.get("max_contact_speed_ratio", 0.0)) for r in rs), default=0.0
+            ),
             "min_surface_clearance_moving_m": low("min_surface_clearance_moving_m"),
             "surface_contacts": sum(int(r.safety["surface_contacts"]) for r in rs),
             "runs_with_surface_contacts": sum(int(r.safety["surface_contacts"]) > 0 for r in rs),
@@ -250,6 +256,11 @@ def safety_summary(runs: Sequence[RunResult], test: str, approaches: Sequence[in
             ],
         }
     return out
+
+
+def _violations(r: RunResult) -> int:
+    """A run's violations (``fluency_logger.contact_rule``); its contacts for results older than issue 23."""
+    return int(r.safety.get("violations", r.safety["contacts"]))
 
 
 def _mean(values) -> float:
@@ -270,7 +281,8 @@ def static_radius_m(parameters: Mapping | None) -> float:
 
 
 def targets(tests: Mapping[str, dict], approach3_radius_m: float = 1.745) -> dict:
-    """The study's targets (issue): orderings, Approach 3's exact values, zero contacts."""
+    """The study's targets (issue): orderings, Approach 3's exact values, zero violations (``zero_contacts``:
+    ``fluency_logger.contact_rule``, every contact while moving for Approaches 1-4)."""
     ordering, censored = {}, []
     for name, t in tests.items():
         comp = t.get("comparison", {})
@@ -298,7 +310,11 @@ def targets(tests: Mapping[str, dict], approach3_radius_m: float = 1.745) -> dic
                     "ok": _exactly(r, approach3_radius_m),
                     "expected": approach3_radius_m,
                 }
-    contacts = {f"{name}:{a}": s["contacts"] for name, t in tests.items() for a, s in t["safety"].items()}
+    contacts = {
+        f"{name}:{a}": s.get("violations", s["contacts"])
+        for name, t in tests.items()
+        for a, s in t["safety"].items()
+    }
     return {
         "ordering": ordering,
         "ordering_all_reproduced": all(ordering.values()) if ordering else False,

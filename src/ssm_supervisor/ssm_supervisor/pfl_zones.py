@@ -26,13 +26,15 @@ A region with v_perm = 0 (the head) gets t_perm = L + t_s' and Approach 1's zone
 every region gives Approach 4 exactly (the same floats: the full pairs take Approach 1's values). A robot
 slower than v_perm everywhere over the horizon needs no zone beyond xi.
 
-Sampling. The speeds are known at the quadrature nodes of the two integrals (Gauss-Legendre on the lead,
-4 + 4 nodes split at t_s' / 3 on the stop, ``zones``), whose cumulative weights c_i cut the horizon into
-cells [c_(i-1), c_i], each holding its node (the separation theorem of Gauss quadrature). t_perm is the end
-of the cell of the last node faster than (1 - margin) v_perm, and the integral the sum of the cells up to
-it. ``contact.speed_margin`` covers the speed between the nodes: its default is the largest excess of the
-speed between the nodes over the larger of its neighbours, measured on the study's stops
-(src/ssm_supervisor/README.md, "Approach 5").
+Sampling. The speeds are known at the quadrature nodes x_i of the two integrals (Gauss-Legendre on the
+lead, 4 + 4 nodes split at t_s' / 3 on the stop, ``zones``), whose cumulative weights c_i cut the horizon
+into cells [c_(i-1), c_i], each holding its node (the separation theorem of Gauss quadrature). With i the
+last node faster than (1 - margin) v_perm, t_perm is the next node x_(i+1) (the first one measured slow
+enough; the horizon's end when i is the last), and the integral is the sum of the cells up to and including
+that node's, which cover [0, c_(i+1)], beyond t_perm. After t_perm every node is at most (1 - margin)
+v_perm; ``contact.speed_margin`` covers the speed between two such nodes: its default bounds the largest
+ratio of the speed between two nodes to the larger of the two, measured on the study's stops and lead
+motions (src/ssm_supervisor/README.md, "Approach 5"; ``test_pfl_zones``).
 """
 
 from __future__ import annotations
@@ -41,7 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ssm_supervisor.zones import StopKinematics, Zones, endpoint_speed, projected_speed
+from ssm_supervisor.zones import StopKinematics, Zones, endpoint_speed, gauss_legendre, projected_speed
 
 
 @dataclass(frozen=True)
@@ -56,13 +58,14 @@ class PflZones(Zones):
 
 @dataclass(frozen=True)
 class HorizonSpeeds:
-    """End-point speeds v_k (N, k) [m/s] at the nodes of the horizon [0, L + t_s'] (the lead's, then the
-    stop's), the end of each node's cell ``cell_end_s`` (N,) [s], and the distance each cell adds (N, k, m)
-    [m] (weight x speed; over the stop the projected speed of eq. 4)."""
+    """End-point speeds v_k (N, k) [m/s] at the nodes ``node_s`` (N,) [s] of the horizon [0, L + t_s'] (the
+    lead's, then the stop's), the distance each node's cell adds (N, k, m) [m] (weight x speed; over the stop
+    the projected speed of eq. 4) and the horizon's end ``end_s`` (L + t_s')."""
 
     speed_m_s: np.ndarray
-    cell_end_s: np.ndarray
+    node_s: np.ndarray
     distance_m: np.ndarray
+    end_s: float
 
 
 def horizon_speeds(
@@ -73,24 +76,22 @@ def horizon_speeds(
     kinematics: StopKinematics,
     directions: np.ndarray,
 ) -> HorizonSpeeds:
-    """The horizon of one check: the lead motion ``lead_speed_m_s`` ((n_L, k) at nodes of weights
-    ``lead_weights_s``; or (k,) a constant speed over [0, L] when ``lead_weights_s`` is None) and the stop's
-    ``kinematics`` (of ``stop_time_s``: the horizon ends at L + t_s', the float Approach 1 uses); ``directions`` (k, m, 3) robot -> human (zero rows where the axes touch: unprojected)."""
+    """The horizon of one check: the lead motion ``lead_speed_m_s`` ((n_L, k) at the Gauss-Legendre nodes of
+    weights ``lead_weights_s``; or (k,) a constant speed over [0, L] when ``lead_weights_s`` is None) and the
+    stop's ``kinematics`` (of ``stop_time_s``: the horizon ends at L + t_s', the float Approach 1 uses);
+    ``directions`` (k, m, 3) robot -> human (zero rows where the axes touch: unprojected)."""
     lead = float(lead_time_s)
-    if lead_weights_s is None:
+    if lead_weights_s is None:  # one cell, its node at its end (a constant speed)
         lead_speed = np.asarray(lead_speed_m_s, dtype=float)[None, :]
-        lead_w = np.array([lead])
+        lead_w, lead_nodes = np.array([lead]), np.array([lead])
     else:
         lead_speed, lead_w = np.asarray(lead_speed_m_s, dtype=float), np.asarray(lead_weights_s, dtype=float)
+        lead_nodes = gauss_legendre(0.0, lead, lead_w.shape[0])[0]
     stop_speed = endpoint_speed(kinematics.node_velocity_m_s)  # (n, k)
     d = np.asarray(directions, dtype=float)
     proj = projected_speed(kinematics.node_velocity_m_s, d)  # (n, k, m)
     touching = ~(np.abs(d).sum(axis=-1) > 0.0)
     proj = np.where(touching[None], stop_speed[:, :, None], proj)
-    lead_end = np.cumsum(lead_w)
-    stop_end = lead + np.cumsum(kinematics.weights_s)
-    lead_end[-1] = lead
-    stop_end[-1] = lead + float(stop_time_s)
     m = d.shape[1]
     distance = np.concatenate(
         (
@@ -98,19 +99,19 @@ def horizon_speeds(
             kinematics.weights_s[:, None, None] * proj,
         )
     )
-    return HorizonSpeeds(
-        np.concatenate((lead_speed, stop_speed)), np.concatenate((lead_end, stop_end)), distance
-    )
+    nodes = np.concatenate((lead_nodes, lead + np.asarray(kinematics.node_times_s, dtype=float)))
+    return HorizonSpeeds(np.concatenate((lead_speed, stop_speed)), nodes, distance, lead + float(stop_time_s))
 
 
 def permitted_times(horizon: HorizonSpeeds, limit_m_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(t_perm (k, m) [s], index of the last cell (k, m), -1 when none) of the module docstring: the end of
-    the cell of the last node where v_k > limit_j (``limit_m_s`` (m,), the margin applied)."""
+    """(t_perm (k, m) [s], index (k, m) of the node at t_perm: N when it is the horizon's end) of the module
+    docstring: the node after the last one where v_k > limit_j (``limit_m_s`` (m,), the margin applied); the
+    first node (t_perm = its time) when no node is faster (the robot is slow enough from the start)."""
     faster = horizon.speed_m_s[:, :, None] > np.asarray(limit_m_s, dtype=float)[None, None, :]  # (N, k, m)
     n = faster.shape[0]
-    last = np.where(faster.any(axis=0), n - 1 - np.argmax(faster[::-1], axis=0), -1)
-    t_perm = np.where(last >= 0, horizon.cell_end_s[np.maximum(last, 0)], 0.0)
-    return t_perm, last
+    first_slow = np.where(faster.any(axis=0), n - np.argmax(faster[::-1], axis=0), 0)  # last fast + 1
+    times = np.append(horizon.node_s, horizon.end_s)
+    return times[first_slow], first_slow
 
 
 def cut_zones(
@@ -127,13 +128,11 @@ def cut_zones(
     Pairs whose last fast node is the horizon's last keep ``full``'s values bit for bit (t_perm = L + t_s').
     """
     v_perm = np.asarray(permissible_speed_m_s, dtype=float)
-    t_perm, last = permitted_times(horizon, (1.0 - float(speed_margin)) * v_perm)
+    t_perm, first_slow = permitted_times(horizon, (1.0 - float(speed_margin)) * v_perm)
     n = horizon.speed_m_s.shape[0]
-    upto = np.arange(n)[:, None, None] <= last[None]  # (N, k, m): cells before t_perm
+    upto = np.arange(n)[:, None, None] <= first_slow[None]  # (N, k, m): the cells up to t_perm's node
     swept = (horizon.distance_m * upto).sum(axis=0)  # (k, m)
-    whole = last == n - 1
-    horizon_s = float(horizon.cell_end_s[-1])
-    t_perm = np.where(whole, horizon_s, t_perm)
+    whole = first_slow == n
     s_h = np.where(whole, full.s_h_m, v_h_m_s * t_perm)
     sep = np.where(whole, full.separation_m, s_h + swept + xi_m)
     r_v = np.asarray(robot_radius_m, dtype=float)
