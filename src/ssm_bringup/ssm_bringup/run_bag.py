@@ -122,6 +122,8 @@ def _safety(put, arrays: RunArrays, params) -> None:
                 "min_distance_m": float(s.min_distance_m[i]),
                 "min_clearance_m": float(s.min_clearance_m[i]),
                 "min_zone_margin_m": float(s.min_zone_margin_m[i]),
+                "closest_permissible_speed_m_s": _at(s.closest_permissible_speed_m_s, i, 0.0),
+                "closest_robot_speed_m_s": _at(s.closest_robot_speed_m_s, i, float("nan")),
                 "closest_robot_capsule": "",
                 "closest_human_capsule": "",
                 "closest_person_id": -1,
@@ -138,6 +140,11 @@ def _safety(put, arrays: RunArrays, params) -> None:
             },
             s.t_s[i],
         )
+
+
+def _at(column, i: int, default: float) -> float:
+    """Row ``i`` of an optional SafetyTrace column (``default`` when the trace has none)."""
+    return float(column[i]) if len(column) > i else default
 
 
 def _task(put, arrays: RunArrays) -> None:

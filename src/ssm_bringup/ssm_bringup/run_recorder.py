@@ -66,6 +66,8 @@ def safety_row(out: StepOutput) -> dict:
         "people": int(r.people),
         "solve_time_ms": 1e3 * float(r.solve_time_s),
         "cycle_time_ms": 1e3 * float(r.cycle_time_s),
+        "closest_permissible_speed_m_s": float(r.closest.permissible_speed_m_s) if r.closest else 0.0,
+        "closest_robot_speed_m_s": float(r.closest.robot_speed_m_s) if r.closest else float("nan"),
     }
 
 

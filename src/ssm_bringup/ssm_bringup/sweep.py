@@ -87,6 +87,9 @@ SAFETY_METRICS = (
     "min_clearance_moving_m",
     "contacts",
     "contact_time_s",
+    "violations",  # fluency_logger.contact_rule (Approaches 1-4: the contacts)
+    "permitted_contacts",  # Approach 5: contacts below the body region's v_perm
+    "max_contact_speed_ratio",
     "surface_contacts",
 )
 METRIC_COLUMNS = (
@@ -104,7 +107,7 @@ PLOT_METRICS = (
     "R_STOPS_n",
     "t_s_s",
     "min_clearance_moving_m",
-    "contacts",
+    "violations",
 )
 PLOT_COLUMNS = 4  # subplots per row of a sweep plot
 PLOT_CELL_IN = (3.2, 2.8)  # width, height of one subplot [inch]: readable tick labels at PLOT_DPI
@@ -428,7 +431,9 @@ class SweepProgress:
     def __call__(self, event: Progress) -> None:
         result = event.record.result
         self.failed += result is None
-        self.contacts += int(result["safety"]["contacts"]) if result else 0
+        self.contacts += (
+            int(result["safety"].get("violations", result["safety"]["contacts"])) if result else 0
+        )
         if not self.enabled:
             return
         fresh = event.done - event.resumed
@@ -437,7 +442,7 @@ class SweepProgress:
         filled = round(BAR_WIDTH * event.done / max(event.total, 1))
         self.stream.write(
             f"\r[ssm-sweep] [{'#' * filled}{'.' * (BAR_WIDTH - filled)}] {event.done}/{event.total} runs | "
-            f"{clock_text(event.elapsed_s)} elapsed | ETA {clock_text(eta)} | contacts {self.contacts} | "
+            f"{clock_text(event.elapsed_s)} elapsed | ETA {clock_text(eta)} | violations {self.contacts} | "
             f"failed {self.failed}"
         )
         if event.done == event.total:
@@ -488,8 +493,8 @@ def run_sweep(args: argparse.Namespace) -> int:
     write_csv(rows, out / "sweep.csv")
     plots = write_plots(rows, grid.names, out / "plots")
     failed = sum(r["status"] != "done" for r in rows)
-    contacts = sum(int(r["contacts"] or 0) for r in rows)
-    print(f"ssm-sweep: {len(rows)} runs, {failed} failed, {contacts} contacts; wrote {out / 'sweep.csv'}")
+    contacts = sum(int(r["violations"] or 0) for r in rows)
+    print(f"ssm-sweep: {len(rows)} runs, {failed} failed, {contacts} violations; wrote {out / 'sweep.csv'}")
     print(f"ssm-sweep: {len(plots)} plots in {out / 'plots'}")
     return 1 if failed else 0
 

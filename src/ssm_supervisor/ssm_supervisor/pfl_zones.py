@@ -22,7 +22,7 @@ after t0 + t_perm is at a speed of at most v_perm,j (that is what t_perm means),
 next cycle either stops (the stop integrated here) or passes its own check, so the guarantee carries on
 from cycle to cycle as Approach 1's does.
 
-A region with v_perm = 0 (the head) gets t_perm = L + t_s' and Approach 1's zone exactly; v_perm = 0 for
+A region with v_perm = 0 (the head) gets t_perm = L + t_s' and Approach 1's zone exactly, whatever the speeds; v_perm = 0 for
 every region gives Approach 4 exactly (the same floats: the full pairs take Approach 1's values). A robot
 slower than v_perm everywhere over the horizon needs no zone beyond xi.
 
@@ -132,7 +132,9 @@ def cut_zones(
     n = horizon.speed_m_s.shape[0]
     upto = np.arange(n)[:, None, None] <= first_slow[None]  # (N, k, m): the cells up to t_perm's node
     swept = (horizon.distance_m * upto).sum(axis=0)  # (k, m)
-    whole = first_slow == n
+    # the regions without contact (v_perm = 0) keep Approach 1's zone even for a robot at rest throughout
+    whole = (first_slow == n) | (v_perm <= 0.0)[None, :]
+    t_perm = np.where(whole, horizon.end_s, t_perm)
     s_h = np.where(whole, full.s_h_m, v_h_m_s * t_perm)
     sep = np.where(whole, full.separation_m, s_h + swept + xi_m)
     r_v = np.asarray(robot_radius_m, dtype=float)
