@@ -22,6 +22,8 @@
    after 3 candidate checks) and with the person twice as far ("far": the override is kept, raised or
    bisected, up to 8 checks), with the checks per cycle. Each state is the robot at the nominal rate, the
    override 1 before the cycle (``speed_scaling_cycle``).
+6. **pfl_scaling against optimal_exact** (issue 23, Approach 5, target p99 <= 2x): as step 5, with Approach 5's
+   check (the zones cut where the robot is slow enough for the body region).
 
 Times are wall clock (``*_ms``) and, next to them, the CPU time of this thread (``cpu_*_ms``, which leaves out
 the time the thread waited for a core): on a machine shared with other jobs the wall-clock p99 shows their
@@ -51,7 +53,8 @@ CONFIG = ROOT / "src" / "ssm_bringup" / "config"
 SEGMENT_S = 2.5  # paper Tables III and IV
 PERIOD_S = 0.05  # 20 Hz supervisor (paper section 3.1)
 REFERENCE_STEP_S, REFERENCE_SPAN_S = 0.005, 0.25  # /panda/reference (COMMON brief)
-STRATEGIES = ("optimal_exact", "optimal_ipopt", "linear_search", "static", "speed_scaling")
+STRATEGIES = ("optimal_exact", "optimal_ipopt", "linear_search", "static", "speed_scaling", "pfl_scaling")
+OVERRIDE_SEARCHES = ("speed_scaling", "pfl_scaling")  # Approaches 4 and 5: the override search per cycle
 
 # A standing adult facing -x (toward the robot), keypoint offsets [m] from the point between the feet.
 BODY = {
@@ -175,7 +178,7 @@ def run_cycles(name: str, inputs, model):
     params = params_for(name)
     strategy = make_strategy(params.strategy_name, model, params.stop_time)
     prev = params.stop_time.t_s_wc_s
-    if name == "speed_scaling":
+    if name in OVERRIDE_SEARCHES:
         cycle = speed_scaling_cycle(params, model, strategy)
     else:
 
@@ -249,8 +252,8 @@ def farther(inputs, factor: float = 2.0):
     ]
 
 
-def speed_scaling_against_optimal(inputs, model) -> dict:
-    """speed_scaling's cycle against optimal_exact's, interleaved state by state (the machine's load, shared
+def speed_scaling_against_optimal(inputs, model, name: str = "speed_scaling") -> dict:
+    """``name``'s cycle (speed_scaling or pfl_scaling) against optimal_exact's, interleaved state by state (the machine's load, shared
     with other jobs, hits both alike), on the states of the benchmark ("near": the person at 1.0-1.1 m, the
     search ends at alpha_min) and on the same states with the person twice as far ("far": the search raises
     or bisects). Wall and thread CPU p50 / p99 of each and the p99 ratios, the checks per cycle."""
@@ -259,32 +262,32 @@ def speed_scaling_against_optimal(inputs, model) -> dict:
 
     p_opt = params_for("optimal_exact")
     s_opt = make_strategy(p_opt.strategy_name, model, p_opt.stop_time)
-    p_ss = params_for("speed_scaling")
+    p_ss = params_for(name)
     s_ss = make_strategy(p_ss.strategy_name, model, p_ss.stop_time)
     out = {}
     for label, states in (("near", inputs), ("far", farther(inputs))):
         ss_cycle = speed_scaling_cycle(p_ss, model, s_ss)
-        times = {"optimal_exact": ([], []), "speed_scaling": ([], [])}
+        times = {"optimal_exact": ([], []), name: ([], [])}
         checks: dict[int, int] = {}
         prev_opt = prev_ss = p_opt.stop_time.t_s_wc_s
         for i, (key, inp) in enumerate(states):
-            for name in ("optimal_exact", "speed_scaling"):
+            for which in ("optimal_exact", name):
                 c, t = time.thread_time(), time.perf_counter()
-                if name == "optimal_exact":
+                if which == "optimal_exact":
                     res = supervise(inp, p_opt, model, s_opt, prev_opt)
                 else:
                     res = ss_cycle(key, inp, prev_ss)
                 wall, cpu = time.perf_counter() - t, time.thread_time() - c
                 if i >= 20:  # warm-up
-                    times[name][0].append(wall)
-                    times[name][1].append(cpu)
-                if name == "optimal_exact":
+                    times[which][0].append(wall)
+                    times[which][1].append(cpu)
+                if which == "optimal_exact":
                     prev_opt = res.stop_time_s
                 else:
                     prev_ss = res.stop_time_s
                     checks[ss_cycle.scaler.checks] = checks.get(ss_cycle.scaler.checks, 0) + 1
-        summary = {name: percentiles_ms(*t) for name, t in times.items()}
-        o, s = summary["optimal_exact"], summary["speed_scaling"]
+        summary = {which: percentiles_ms(*t) for which, t in times.items()}
+        o, s = summary["optimal_exact"], summary[name]
         out[label] = {
             **summary,
             "p99_ratio": s["p99_ms"] / o["p99_ms"],
@@ -444,24 +447,22 @@ def print_distance(dist: dict) -> None:
         )
 
 
-def speed_scaling_steps(summary, inputs, model) -> dict:
-    """Step 5 (speed_scaling and optimal_exact both timed), printed: the result's entries of issue 14."""
-    ss, opt = summary["speed_scaling"], summary["optimal_exact"]
+def speed_scaling_steps(summary, inputs, model, name: str = "speed_scaling") -> dict:
+    """Step 5 or 6 (``name`` and optimal_exact both timed), printed: the result's entries of issues 14, 23."""
+    ss, opt = summary[name], summary["optimal_exact"]
     ratio, cpu_ratio = ss["p99_ms"] / opt["p99_ms"], ss["cpu_p99_ms"] / opt["cpu_p99_ms"]
-    print(
-        f"speed_scaling cycle p99 / optimal_exact cycle p99 = {ratio:.2f} (CPU {cpu_ratio:.2f}; target <= 2)"
-    )
-    interleaved = speed_scaling_against_optimal(inputs, model)
+    print(f"{name} cycle p99 / optimal_exact cycle p99 = {ratio:.2f} (CPU {cpu_ratio:.2f}; target <= 2)")
+    interleaved = speed_scaling_against_optimal(inputs, model, name)
     for label, v in interleaved.items():
         print(
-            f"interleaved, person {label}: p99 speed_scaling {v['speed_scaling']['p99_ms']:.2f} ms / "
+            f"interleaved, person {label}: p99 {name} {v[name]['p99_ms']:.2f} ms / "
             f"optimal_exact {v['optimal_exact']['p99_ms']:.2f} ms = {v['p99_ratio']:.2f} "
             f"(CPU {v['cpu_p99_ratio']:.2f}); checks per cycle {v['speed_scaling_checks_per_cycle']}"
         )
     return {
-        "speed_scaling_p99_over_optimal_exact_p99": ratio,
-        "speed_scaling_cpu_p99_over_optimal_exact_cpu_p99": cpu_ratio,
-        "speed_scaling_vs_optimal_exact_interleaved": interleaved,
+        f"{name}_p99_over_optimal_exact_p99": ratio,
+        f"{name}_cpu_p99_over_optimal_exact_cpu_p99": cpu_ratio,
+        f"{name}_vs_optimal_exact_interleaved": interleaved,
     }
 
 
@@ -476,15 +477,15 @@ def targets(summary, cmp_, dist, ss) -> dict:
     if dist:
         out["distance_16_people_p99_le_0p2ms"] = dist["16"]["p99_ms"] <= 0.2
         out["distance_16_people_cpu_p99_le_0p2ms"] = dist["16"]["cpu_p99_ms"] <= 0.2
-    if ss:
-        out["speed_scaling_cycle_p99_le_2x_optimal_exact"] = (
-            ss["speed_scaling_p99_over_optimal_exact_p99"] <= 2.0
+    for name in OVERRIDE_SEARCHES:
+        if f"{name}_p99_over_optimal_exact_p99" not in ss:
+            continue
+        out[f"{name}_cycle_p99_le_2x_optimal_exact"] = ss[f"{name}_p99_over_optimal_exact_p99"] <= 2.0
+        out[f"{name}_cycle_cpu_p99_le_2x_optimal_exact"] = (
+            ss[f"{name}_cpu_p99_over_optimal_exact_cpu_p99"] <= 2.0
         )
-        out["speed_scaling_cycle_cpu_p99_le_2x_optimal_exact"] = (
-            ss["speed_scaling_cpu_p99_over_optimal_exact_cpu_p99"] <= 2.0
-        )
-        near = ss["speed_scaling_vs_optimal_exact_interleaved"]["near"]
-        out["speed_scaling_interleaved_p99_le_2x_optimal_exact"] = near["p99_ratio"] <= 2.0
+        near = ss[f"{name}_vs_optimal_exact_interleaved"]["near"]
+        out[f"{name}_interleaved_p99_le_2x_optimal_exact"] = near["p99_ratio"] <= 2.0
     return out
 
 
@@ -514,8 +515,10 @@ def main() -> None:
     cmp_ = exact_against_ipopt(records, model, args.converged_states) if both else {}
     dist = distance_step(args.distance_calls) if args.distance_calls > 0 else {}
     print_distance(dist)
-    both = {"optimal_exact", "speed_scaling"} <= records.keys()
-    ss = speed_scaling_steps(summary, inputs, model) if both else {}
+    ss = {}
+    for name in OVERRIDE_SEARCHES:  # steps 5 and 6
+        if {"optimal_exact", name} <= records.keys():
+            ss.update(speed_scaling_steps(summary, inputs, model, name))
     result = {
         "states": len(inputs),
         "states_per_task": {"A": args.states // 2, "B": args.states // 2},

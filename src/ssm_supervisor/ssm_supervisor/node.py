@@ -51,6 +51,7 @@ from fluency_logger.node_main import run_node
 from fluency_logger.realtime import raise_dds_threads_logged
 from fluency_logger.ros_time import stamp_to_s
 from ssm_supervisor import input_checks, path_preview_msg, topics
+from ssm_supervisor.body_regions import capsule_limits
 from ssm_supervisor.capsule_markers import capsule_cylinder
 from ssm_supervisor.capsules import SkeletonError, reorder_keypoints
 from ssm_supervisor.cycle import CycleResult, no_people
@@ -268,6 +269,7 @@ class SupervisorNode(Node):
         super().__init__(NODE_NAME)
         self.params = self._declare_and_read_parameters(file_given)
         self.supervisor = Supervisor(self.params)
+        self._warn_unmapped_capsules()
         t_r = self.params.timing.reaction_time_s
         self.get_logger().info(
             f"approach {self.params.approach} (strategy {self.params.strategy_name}), "
@@ -560,6 +562,22 @@ class SupervisorNode(Node):
         except Exception as exc:
             if self.context.ok():  # not the end of a shutdown (Ctrl-C while a cycle ran)
                 self.get_logger().error(f"supervisor cycle failed: {type(exc).__name__}: {exc}")
+
+    def _warn_unmapped_capsules(self) -> None:
+        """Approach 5: a human capsule the limits file maps to no body region is held to no contact while the
+        robot moves (as the head); said once at start-up (``body_regions``)."""
+        if self.params.approach != "pfl_scaling":
+            return
+        limits = capsule_limits(self.params.contact, float(self.supervisor.model.moving_mass_kg))
+        if limits.unmapped:
+            self.get_logger().warning(
+                f"{self.params.contact.limits_path}: no body region for the human capsule(s) "
+                f"{', '.join(limits.unmapped)}: no contact allowed with them while the robot moves (as the head)"
+            )
+        speeds = ", ".join(f"{n} {v:.3f}" for n, v in zip(limits.names, limits.speed_m_s, strict=True))
+        self.get_logger().info(
+            f"Approach 5: permissible speeds [m/s] {speeds} (m_R {limits.robot_mass_kg:.2f} kg)"
+        )
 
     def _status(self, out: StepOutput, t0_s: float, reaction_ms: float, cycle_ms: float) -> SafetyStatus:
         r, p = out.result, self.params
