@@ -26,6 +26,17 @@ def z_to_direction_quaternion(direction: np.ndarray) -> np.ndarray:
     return q / np.linalg.norm(q)
 
 
+def contact_label(closest) -> str:
+    """Approach 5's marker text of the closest pair (``cycle.ClosestPair``): its body region, the region's
+    permissible speed and the robot capsule's speed, e.g. "chest: v_perm 0.29 m/s, robot 0.12 m/s"."""
+    if closest.permissible_speed_m_s <= 0.0:
+        return f"{closest.body_region or closest.human_capsule}: no contact while moving"
+    return (
+        f"{closest.body_region}: v_perm {closest.permissible_speed_m_s:.2f} m/s, "
+        f"robot {closest.robot_speed_m_s:.2f} m/s"
+    )
+
+
 def capsule_cylinder(a_m: np.ndarray, b_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     """(centre (3,), orientation quaternion (x, y, z, w), length [m]) of the cylinder between a and b."""
     a, b = np.asarray(a_m, dtype=float), np.asarray(b_m, dtype=float)

@@ -52,7 +52,7 @@ from fluency_logger.realtime import raise_dds_threads_logged
 from fluency_logger.ros_time import stamp_to_s
 from ssm_supervisor import input_checks, path_preview_msg, topics
 from ssm_supervisor.body_regions import capsule_limits
-from ssm_supervisor.capsule_markers import capsule_cylinder
+from ssm_supervisor.capsule_markers import capsule_cylinder, contact_label
 from ssm_supervisor.capsules import SkeletonError, reorder_keypoints
 from ssm_supervisor.cycle import CycleResult, no_people
 from ssm_supervisor.input_buffer import (
@@ -658,6 +658,16 @@ class SupervisorNode(Node):
             line.points = [Point(x=float(v[0]), y=float(v[1]), z=float(v[2]))
                            for v in (r.closest.point_robot_m, r.closest.point_human_m)]  # fmt: skip
         markers.append(line)
+        if self.params.approach == "pfl_scaling":  # Approach 5: the closest pair's region and speeds
+            label = Marker(ns="closest_pair_limit", id=0, type=Marker.TEXT_VIEW_FACING, action=Marker.DELETE)
+            label.header.stamp, label.header.frame_id = stamp, topics.BASE_FRAME
+            if r.closest is not None:
+                label.action, label.text = Marker.ADD, contact_label(r.closest)
+                p = r.closest.point_human_m
+                label.pose.position = Point(x=float(p[0]), y=float(p[1]), z=float(p[2]) + 0.15)
+                label.pose.orientation.w, label.scale.z = 1.0, 0.06
+                label.color = ColorRGBA(r=1.0, g=1.0, b=1.0, a=1.0)
+            markers.append(label)
         clear_old = Marker(ns="human", action=Marker.DELETEALL)
         return (
             MarkerArray(markers=[clear_old, *markers]) if humans.count == 0 else MarkerArray(markers=markers)

@@ -372,7 +372,7 @@ for _name in SHARED_STEPS:
     setattr(_SharedStepsCycle, _name, _shared_step(_name))
 
 
-class CycleRunner:
+class _CycleRunner:
     """run(reference, params): the CycleResult of ``cycle.supervise`` on ``inputs`` with ``reference`` (None:
     the inputs' own) and ``params`` (the base parameters, or them with a longer lead time), on the clock of
     the search (never an overrun: the scaler checks the whole cycle's time). ``reuse``: the shared steps once
@@ -433,7 +433,7 @@ class SpeedScaler:
         cached = _CachedStrategy(strategy)
         self.checks = 0
 
-        runner = CycleRunner(inputs, model, cached, prev_stop_time_s, tracks, self.reuse)
+        runner = _CycleRunner(inputs, model, cached, prev_stop_time_s, tracks, self.reuse)
 
         def run(reference, params):
             self.checks += 1

@@ -149,3 +149,18 @@ def test_the_margin_applies_to_the_permissible_speed() -> None:
     horizon, _, _ = _horizon(0.46, np.full(NODES, 0.46))
     assert permitted_times(horizon, np.array([0.9 * 0.5]))[1][0, 0] == 2 * NODES  # 0.46 > (1 - 0.1) 0.5
     assert permitted_times(horizon, np.array([0.5]))[1][0, 0] == 0
+
+
+def test_the_marker_label_names_the_region_and_the_speeds() -> None:
+    from types import SimpleNamespace
+
+    from ssm_supervisor.capsule_markers import contact_label
+
+    pair = SimpleNamespace(
+        body_region="chest", human_capsule="trunk", permissible_speed_m_s=0.288, robot_speed_m_s=0.1
+    )
+    assert contact_label(pair) == "chest: v_perm 0.29 m/s, robot 0.10 m/s"
+    head = SimpleNamespace(
+        body_region="skull_forehead", human_capsule="head", permissible_speed_m_s=0.0, robot_speed_m_s=0.1
+    )
+    assert contact_label(head) == "skull_forehead: no contact while moving"
