@@ -10,7 +10,7 @@ REQ := requirements/ros.txt requirements/science.txt requirements/dev.txt requir
 # Optional extras that setup installs, each requirements/<name>.txt (ray: the batch runner's Ray backend,
 # README "Scaling out"); `make setup EXTRAS=` skips them.
 EXTRAS ?= ray
-PKGS := ssm_supervisor human_tracker panda_sim_bridge fluency_logger ssm_bringup
+PKGS := ssm_common ssm_supervisor human_tracker panda_sim_bridge fluency_logger ssm_bringup
 MSGS := $(wildcard src/ssm_interfaces/msg/*.msg) src/ssm_interfaces/CMakeLists.txt src/ssm_interfaces/package.xml
 PYPKG_META := $(foreach p,$(PKGS),src/$(p)/setup.py src/$(p)/setup.cfg)
 

@@ -111,7 +111,7 @@ def run_publisher(sim_s: float, speed: float) -> None:
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-    from fluency_logger.cdr import set_stamp
+    from ssm_common.cdr import set_stamp
 
     rclpy.init()
     node = rclpy.create_node("bench_publisher")

@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 
 from fluency_logger.bag_reader import iter_raw_messages, read_bag
-from fluency_logger.cdr import stamp_ns
 from fluency_logger.metrics import compute_metrics
 from ssm_bringup.cell import CellOptions
 from ssm_bringup.launcher import EXIT_OK, run_cell
+from ssm_common.cdr import stamp_ns
 
 # In `make test`; `make test-cell` runs only these. Sim-time cells are deterministic (ssm_bringup README).
 pytestmark = [pytest.mark.ros, pytest.mark.cell]

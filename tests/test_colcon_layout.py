@@ -17,8 +17,16 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-PYTHON_PACKAGES = ("ssm_supervisor", "human_tracker", "panda_sim_bridge", "fluency_logger", "ssm_bringup")
+PYTHON_PACKAGES = (
+    "ssm_common",
+    "ssm_supervisor",
+    "human_tracker",
+    "panda_sim_bridge",
+    "fluency_logger",
+    "ssm_bringup",
+)
 ALL_PACKAGES = ("ssm_interfaces", *PYTHON_PACKAGES)
+LIBRARIES = ("ssm_common",)  # no executable: the shared ROS I/O layer the nodes import
 
 
 def console_scripts(package: str) -> list[str]:
@@ -55,7 +63,7 @@ def test_every_executable_is_where_ros2_run_looks(colcon_install: Path) -> None:
         assert (colcon_install / package / "share/ament_index/resource_index/packages" / package).is_file()
     for package in PYTHON_PACKAGES:
         scripts = console_scripts(package)
-        assert scripts, f"{package} declares no executable"
+        assert bool(scripts) != (package in LIBRARIES), f"{package}: executables {scripts}"
         for exe in scripts:
             path = Path(found[package]) / "lib" / package / exe
             assert path.is_file() and os.access(path, os.X_OK), f"ros2 run {package} {exe}: {path} missing"

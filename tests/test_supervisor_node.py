@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fluency_logger.ros_time import stamp_to_s as stamp_s
+from ssm_common.ros_time import stamp_to_s as stamp_s
 from ssm_supervisor.params import load_params
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -164,7 +164,7 @@ class FakeCell:
         from builtin_interfaces.msg import Duration
         from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-        from fluency_logger.ros_time import s_to_stamp as stamp_of
+        from ssm_common.ros_time import s_to_stamp as stamp_of
         from ssm_supervisor.node import s_to_stamp
 
         window = self.sim.reference_window()

@@ -13,7 +13,14 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-PACKAGES = ("ssm_supervisor", "human_tracker", "panda_sim_bridge", "fluency_logger", "ssm_bringup")
+PACKAGES = (
+    "ssm_common",
+    "ssm_supervisor",
+    "human_tracker",
+    "panda_sim_bridge",
+    "fluency_logger",
+    "ssm_bringup",
+)
 SHARED_FOLDERS = ("config", "launch")
 
 

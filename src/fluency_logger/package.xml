@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>ssm_common</exec_depend>  <!-- the shared ROS I/O layer: node parameters, node shell, CDR, ROS time -->
   <exec_depend>ssm_interfaces</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>

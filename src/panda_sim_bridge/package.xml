@@ -9,7 +9,7 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ssm_interfaces</exec_depend>
-  <exec_depend>fluency_logger</exec_depend>  <!-- the node: ROS-free message helpers cdr, ros_time -->
+  <exec_depend>ssm_common</exec_depend>  <!-- the shared ROS I/O layer: node parameters, node shell, CDR, ROS time -->
   <exec_depend>ssm_supervisor</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>

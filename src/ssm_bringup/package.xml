@@ -12,6 +12,7 @@
   <exec_depend>human_tracker</exec_depend>
   <exec_depend>panda_sim_bridge</exec_depend>
   <exec_depend>fluency_logger</exec_depend>
+  <exec_depend>ssm_common</exec_depend>
   <exec_depend>ssm_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

@@ -34,8 +34,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ssm_common.cdr import CdrError
+
 from .bag_metadata import METADATA_FILE
-from .cdr import CdrError
 from .cdr_decoder import compile_decoder
 from .fixed_layout_decoders import (
     JOINT_STATE_TYPE,

@@ -34,6 +34,9 @@ from typing import Any
 
 from mcap.writer import CompressionType, IndexType, Writer
 
+from ssm_common.cdr import stamp_ns
+from ssm_common.message_definitions import MessageDefinition, load_definition
+
 from .bag_metadata import (
     METADATA_FILE,
     ROS_DISTRO,
@@ -43,8 +46,6 @@ from .bag_metadata import (
     dump_qos_profiles,
     dump_serialized_metadata,
 )
-from .cdr import stamp_ns
-from .message_definitions import MessageDefinition, load_definition
 
 DEFAULT_CHUNK_SIZE_BYTES = 1024 * 1024  # uncompressed; ~1 s of the cell's traffic (about 0.5 MB/s)
 DEFAULT_FLUSH_PERIOD_S = 1.0  # at most this much data is lost on a SIGKILL

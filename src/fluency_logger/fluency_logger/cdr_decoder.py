@@ -11,7 +11,7 @@ dicts.
 
 Supported: every primitive type, strings (bounded or not), fixed, bounded and unbounded arrays, nested
 types; little-endian XCDR1 (encapsulation ``00 01``), which is what ROS 2 Jazzy publishes. Anything else
-raises :class:`~fluency_logger.cdr.CdrError` (the reader then uses ``mcap_ros2``).
+raises :class:`~ssm_common.cdr.CdrError` (the reader then uses ``mcap_ros2``).
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ import struct
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from .cdr import CdrError
+from ssm_common.cdr import CdrError
 
 _SEPARATOR = "=" * 80
 _PRIMITIVES: dict[str, tuple[int, str]] = {  # name -> (size, struct code)

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .cdr import ENCAPSULATION_SIZE, CdrCursor, CdrError
+from ssm_common.cdr import ENCAPSULATION_SIZE, CdrCursor, CdrError
 
 JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
 SKELETONS_TYPE = "ssm_interfaces/msg/Skeletons"

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .node_params import ParameterError, packaged_file, param
+from ssm_common.node_params import ParameterError, packaged_file, param
 
 RECORDER_NODE = "recorder"
 REPLAY_NODE = "replay"

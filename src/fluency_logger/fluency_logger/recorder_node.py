@@ -41,14 +41,20 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header
 
+from ssm_common.message_definitions import (
+    STAMP_NONE,
+    MessageDefinition,
+    MessageDefinitionError,
+    load_definition,
+)
+from ssm_common.node_main import run_node_until_signal
+from ssm_common.node_params import ParameterError, declare_parameters, help_lines, load, wants_help
+from ssm_common.ros_time import ns_to_sec_nanosec
+
 from .bag_metadata import qos_profile
 from .bag_writer import SOFTWARE_VERSION, BagWriteError, BagWriter
 from .logger_params import RECORDER_NODE, RecorderParams, listed, recorder_file
-from .message_definitions import STAMP_NONE, MessageDefinition, MessageDefinitionError, load_definition
-from .node_main import run_node_until_signal
-from .node_params import ParameterError, declare_parameters, help_lines, load, wants_help
 from .recorder_progress import RecorderProgress
-from .ros_time import ns_to_sec_nanosec
 from .write_queue import WriteQueue
 
 FINISH_TIMEOUT_S = 30.0  # proposed: the longest the queued messages may take to be written at the end

@@ -14,7 +14,7 @@ topic of its own to follow; it overstates the progress when the recorder falls b
 
 from __future__ import annotations
 
-from .cdr import stamp_ns
+from ssm_common.cdr import stamp_ns
 
 
 class RecorderProgress:

@@ -17,10 +17,17 @@ from pathlib import Path
 
 import yaml
 
+from ssm_common.message_definitions import (
+    STAMP_HEADER,
+    STAMP_NONE,
+    STAMP_TIME,
+    MessageDefinition,
+    first_field_type,
+)
+
 from .bag_reader import RUN_METADATA_NAME, resolve_mcap_path
 from .bag_writer import ROSBAG2_METADATA_NAME, BagWriter
 from .mcap_scan import BagError, McapScanner
-from .message_definitions import STAMP_HEADER, STAMP_NONE, STAMP_TIME, MessageDefinition, first_field_type
 
 
 def _stamp_kind(type_name: str, text: str) -> str:

@@ -41,13 +41,14 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 
+from ssm_common.cdr import set_stamp, stamp_ns
+from ssm_common.node_main import one_line, run_node_until_signal
+from ssm_common.node_params import ParameterError, declare_parameters, help_lines, load, wants_help
+from ssm_common.ros_time import ns_to_sec_nanosec
+
 from .bag_reader import BagError, RawMessage, iter_raw_messages, topic_qos_profiles
-from .cdr import set_stamp, stamp_ns
 from .logger_params import REPLAY_NODE, ReplayParams, listed, parse_remaps, replay_file
-from .node_main import one_line, run_node_until_signal
-from .node_params import ParameterError, declare_parameters, help_lines, load, wants_help
 from .recorder_node import message_class
-from .ros_time import ns_to_sec_nanosec
 
 
 def replay_qos(profiles: list[dict], depth: int) -> QoSProfile:

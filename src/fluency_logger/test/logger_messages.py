@@ -6,8 +6,8 @@ import functools
 
 from mcap_ros2._dynamic import serialize_dynamic
 
-from fluency_logger.message_definitions import load_definition
-from fluency_logger.ros_time import ns_to_stamp
+from ssm_common.message_definitions import load_definition
+from ssm_common.ros_time import ns_to_stamp
 
 JOINT_NAMES = [f"panda_joint{i}" for i in range(1, 8)]
 KEYPOINT_NAMES = (

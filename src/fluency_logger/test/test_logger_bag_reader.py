@@ -13,9 +13,9 @@ from mcap_ros2._dynamic import generate_dynamic
 
 from fluency_logger.bag_reader import BagError, iter_raw_messages, message_counts, read_bag, resolve_mcap_path
 from fluency_logger.bag_writer import BagWriter
-from fluency_logger.cdr import CdrError, set_stamp, stamp_ns
 from fluency_logger.cdr_decoder import compile_decoder
-from fluency_logger.message_definitions import load_definition
+from ssm_common.cdr import CdrError, set_stamp, stamp_ns
+from ssm_common.message_definitions import load_definition
 
 sys.path.insert(0, str(Path(__file__).parent))
 import logger_messages as lm

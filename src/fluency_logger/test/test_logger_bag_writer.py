@@ -20,14 +20,14 @@ from mcap_ros2.decoder import DecoderFactory
 from fluency_logger.bag_metadata import qos_profile
 from fluency_logger.bag_reader import BagError, read_bag
 from fluency_logger.bag_writer import BagWriteError, BagWriter
-from fluency_logger.message_definitions import (
+from fluency_logger.recovery import recover_bag
+from ssm_common.message_definitions import (
     STAMP_HEADER,
     STAMP_NONE,
     STAMP_TIME,
     MessageDefinitionError,
     load_definition,
 )
-from fluency_logger.recovery import recover_bag
 
 sys.path.insert(0, str(Path(__file__).parent))
 import logger_messages as lm

@@ -30,10 +30,10 @@ from mcap.reader import NonSeekingReader
 from mcap_ros2.decoder import DecoderFactory
 from mcap_ros2.writer import Writer
 
-from fluency_logger.message_definitions import MessageDefinitionError, full_definition_text
-from fluency_logger.ros_time import ns_to_stamp, stamp_to_ns
 from human_tracker.frames import Person, SkeletonFrame
 from human_tracker.skeleton_files import RecordingError, SkeletonRecording
+from ssm_common.message_definitions import MessageDefinitionError, full_definition_text
+from ssm_common.ros_time import ns_to_stamp, stamp_to_ns
 from ssm_supervisor.keypoints import KEYPOINT_INDEX, KEYPOINT_NAMES, NUM_KEYPOINTS
 from ssm_supervisor.topics import SKELETONS
 
@@ -49,7 +49,7 @@ MAX_RECORD_BYTES = 256 * 2**20
 # ----- message definitions ------------------------------------------------------------------------------
 def message_definition(type_name: str) -> str:
     """Concatenated ros2msg definition of ``pkg/msg/Name`` and all its dependencies, in rosbag2's layout
-    (``fluency_logger.message_definitions``); RecordingError when a .msg file is not installed."""
+    (``ssm_common.message_definitions``); RecordingError when a .msg file is not installed."""
     try:
         return full_definition_text(type_name)
     except MessageDefinitionError as exc:

@@ -12,7 +12,7 @@ sim-time cell the simulated robot can then wait for the frame of its current tim
     ros2 run human_tracker tracker --ros-args -p source:=synthetic -p participant:=3 -p path:=test_B
     tracker --help                                          # the parameters, in the project's venv
 
-Parameters: ``tracker_params.TrackerParams`` (the pattern of ``fluency_logger.node_params``): without a
+Parameters: ``tracker_params.TrackerParams`` (the pattern of ``ssm_common.node_params``): without a
 params file the packaged ``data/tracker.yaml``, ``-p`` on top; a params file must give every parameter. A
 missing or invalid parameter, or a source that cannot be built (missing or corrupt recording), makes the
 node exit with status 2 and a line naming it; callbacks never raise (a failing frame is logged and not published, so the
@@ -33,11 +33,11 @@ from ssm_interfaces.msg import Skeleton, Skeletons
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from fluency_logger.node_main import one_line, run_node
-from fluency_logger.node_params import ParameterError, declare_parameters, help_lines, wants_help
-from fluency_logger.ros_time import s_to_stamp
 from human_tracker.frames import SkeletonFrame
 from human_tracker.tracker_params import NODE_NAME, TrackerParams, build_source, default_params, tracker_file
+from ssm_common.node_main import one_line, run_node
+from ssm_common.node_params import ParameterError, declare_parameters, help_lines, wants_help
+from ssm_common.ros_time import s_to_stamp
 from ssm_supervisor import topics
 from ssm_supervisor.keypoints import KEYPOINT_INDEX, KEYPOINT_NAMES
 

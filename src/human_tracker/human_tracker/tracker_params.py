@@ -1,6 +1,6 @@
 """Parameters of the ``tracker`` node and the source they build (pure: no rclpy, testable).
 
-The pattern of every node (``fluency_logger.node_params``, as the supervisor's): ``TrackerParams`` holds
+The pattern of every node (``ssm_common.node_params``, as the supervisor's): ``TrackerParams`` holds
 every parameter, typed, each with its help text (the node declares them typed and prints them for
 ``--help``), and no defaults: their values, each with its source, are in the packaged ``data/tracker.yaml``,
 used when no params file is given (``default_params``). ``check_params`` names the offending parameter;
@@ -14,10 +14,10 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from fluency_logger.node_params import ParameterError, load, packaged_file, param
 from human_tracker import camera as cam
 from human_tracker.participants import participant
 from human_tracker.sources import SOURCE_KINDS, SkeletonSource, SourceError, make_source
+from ssm_common.node_params import ParameterError, load, packaged_file, param
 
 NODE_NAME = "tracker"
 

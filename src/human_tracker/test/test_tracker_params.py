@@ -1,4 +1,4 @@
-"""The tracker's parameters (the pattern of ``fluency_logger.node_params``): the packaged defaults, and over
+"""The tracker's parameters (the pattern of ``ssm_common.node_params``): the packaged defaults, and over
 DDS: no arguments start it, a params file lacking a parameter or giving an invalid one exits 2 naming it."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from fluency_logger.node_params import parameter_specs
 from human_tracker.tracker_params import NODE_NAME, TrackerParams, default_params, tracker_file
+from ssm_common.node_params import parameter_specs
 
 
 def _tracker() -> str:

@@ -41,11 +41,6 @@ from ssm_interfaces.msg import SafetyStatus, ScalingPreview, Skeletons, TaskStat
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory
 
-from fluency_logger.cdr import stamp_ns as header_stamp_ns
-from fluency_logger.cdr_arrays import JointStateEncoder, TrajectoryEncoder, durations_ns
-from fluency_logger.node_main import run_node
-from fluency_logger.realtime import raise_dds_threads_logged
-from fluency_logger.ros_time import ns_to_sec_nanosec, stamp_to_ns
 from panda_sim_bridge import lockstep as ls
 from panda_sim_bridge.arm import ArmConfig
 from panda_sim_bridge.executor import ExecutorConfig
@@ -68,6 +63,11 @@ from panda_sim_bridge.sim_step import RobotSim
 from panda_sim_bridge.stop_message import parse_stop_bytes
 from panda_sim_bridge.stops import StopRequest
 from panda_sim_bridge.tasks import load_task
+from ssm_common.cdr import stamp_ns as header_stamp_ns
+from ssm_common.cdr_arrays import JointStateEncoder, TrajectoryEncoder, durations_ns
+from ssm_common.node_main import run_node
+from ssm_common.realtime import raise_dds_threads_logged
+from ssm_common.ros_time import ns_to_sec_nanosec, stamp_to_ns
 from ssm_supervisor import topics
 from ssm_supervisor.params import parameter_notes, params_file_given
 from ssm_supervisor.params_node import declare_parameters
@@ -396,7 +396,7 @@ class SimNode(Node):
     def _set_realtime_priority(self) -> None:
         """SCHED_FIFO for the loop thread in real-time runs (libfranka also asks for a realtime priority), one
         step lower for the ROS thread and two for the DDS threads that deliver the stops
-        (``fluency_logger.realtime``); the threads sleep most of each period, and the kernel's RT throttling
+        (``ssm_common.realtime``); the threads sleep most of each period, and the kernel's RT throttling
         caps them in any case."""
         priority = self.p.realtime_priority
         if self.sim_time or priority <= 0 or not hasattr(os, "sched_setscheduler"):
@@ -409,7 +409,7 @@ class SimNode(Node):
         except OSError as exc:
             self.get_logger().warning(f"no realtime priority for the 1 kHz thread ({exc}); timing may suffer")
             return
-        # the DDS threads below the ROS thread they hand the stops to (fluency_logger.realtime)
+        # the DDS threads below the ROS thread they hand the stops to (ssm_common.realtime)
         dds_priority = max(priority - 2, 1)
         raise_dds_threads_logged(dds_priority, self.get_logger())
 

@@ -1,6 +1,6 @@
 """Every parameter of the ``sim`` node, typed and validated (pure: no rclpy, testable).
 
-The project's one pattern (``fluency_logger.node_params``, as the supervisor, tracker and logger): the
+The project's one pattern (``ssm_common.node_params``, as the supervisor, tracker and logger): the
 dataclass carries each parameter's type and help text (``param``) but no default; the values live in one
 place, the ``sim`` section of ssm_bringup's ``config/cell.yaml`` (the file the cell gives the node), each
 with its source in a comment. Started without a parameter file the node takes that section
@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from fluency_logger.node_params import ParameterError, file_values, from_values, param, parameter_specs
+from ssm_common.node_params import ParameterError, file_values, from_values, param, parameter_specs
 from ssm_supervisor.params import bringup_config_file, load_params, packaged_params_file
 from ssm_supervisor.robot_model import FRICTION_MODELS
 

@@ -18,9 +18,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from fluency_logger.cdr import CdrError
-from fluency_logger.cdr_arrays import decode_trajectory
-from fluency_logger.ros_time import NS_PER_S, stamp_to_ns, stamp_to_s
+from ssm_common.cdr import CdrError
+from ssm_common.cdr_arrays import decode_trajectory
+from ssm_common.ros_time import NS_PER_S, stamp_to_ns, stamp_to_s
 from ssm_supervisor.robot_model import JOINT_NAMES
 
 StopFields = tuple[int, float, np.ndarray, "np.ndarray | None", "np.ndarray | None"]

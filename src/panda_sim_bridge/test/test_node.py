@@ -32,7 +32,7 @@ def test_node_runs_the_task_and_stops_on_a_malformed_stop(ros_node, spin, proces
     from ssm_interfaces.msg import SafetyStatus, TaskStatus
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-    from fluency_logger.ros_time import ns_to_sec_nanosec
+    from ssm_common.ros_time import ns_to_sec_nanosec
     from ssm_supervisor.params import load_params, packaged_params_file
 
     stats = tmp_path / "loop.json"

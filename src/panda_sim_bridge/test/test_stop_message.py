@@ -8,8 +8,8 @@ from builtin_interfaces.msg import Duration
 from rclpy.serialization import deserialize_message, serialize_message
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from fluency_logger.cdr_arrays import TrajectoryEncoder, durations_ns
 from panda_sim_bridge.stop_message import StopMessageError, parse_stop_bytes, parse_stop_message
+from ssm_common.cdr_arrays import TrajectoryEncoder, durations_ns
 from ssm_supervisor.robot_model import JOINT_NAMES
 
 

@@ -6,7 +6,7 @@ same parameter files. Parameter files: the approach file (``optimal.yaml``, ``li
 ``static.yaml``: the supervisor's every parameter) and ``cell.yaml`` (the other nodes' settings for the
 cell); the options of a run (approach, test, participant, rate, ...) are given on top as ``-p`` values. The
 tracker, recorder and replay get their packaged defaults file first (``data/<node>.yaml``: a params file
-must give every parameter, ``fluency_logger.node_params``), then ``cell.yaml``'s settings on top.
+must give every parameter, ``ssm_common.node_params``), then ``cell.yaml``'s settings on top.
 """
 
 from __future__ import annotations
@@ -101,7 +101,7 @@ def ros_value(value) -> str:
 
 def node_defaults(package: str, node: str) -> str:
     """The packaged parameter file of a node (``<package>/data/<node>.yaml``, absolute): every parameter."""
-    from fluency_logger.node_params import packaged_file
+    from ssm_common.node_params import packaged_file
 
     return str(packaged_file(package, node))
 

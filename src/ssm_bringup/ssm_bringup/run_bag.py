@@ -1,7 +1,7 @@
 """A bag of one batch run, in the recorder's format (``fluency_logger.bag_writer``), written without rclpy.
 
 The messages are built from the run's recorded traces and serialised to CDR with ``mcap_ros2``'s encoder
-generated from the same message definitions the recorder stores (``fluency_logger.message_definitions``), so
+generated from the same message definitions the recorder stores (``ssm_common.message_definitions``), so
 ``fluency_logger.bag_reader.read_bag`` and the metrics read the bag like one recorded from the cell. Topics
 (names from ``ssm_supervisor.topics``):
 
@@ -25,9 +25,9 @@ import numpy as np
 from mcap_ros2._dynamic import serialize_dynamic
 
 from fluency_logger.bag_writer import BagWriter
-from fluency_logger.message_definitions import load_definition
-from fluency_logger.ros_time import ns_to_stamp
 from fluency_logger.traces import RunArrays
+from ssm_common.message_definitions import load_definition
+from ssm_common.ros_time import ns_to_stamp
 from ssm_supervisor import topics
 from ssm_supervisor.keypoints import KEYPOINT_NAMES
 

@@ -44,12 +44,12 @@ from std_msgs.msg import ColorRGBA, Float64
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import Marker, MarkerArray
 
-from fluency_logger import ros_time
-from fluency_logger.cdr import CdrError, stamp_ns
-from fluency_logger.cdr_arrays import TrajectoryEncoder, durations_ns
-from fluency_logger.node_main import run_node
-from fluency_logger.realtime import raise_dds_threads_logged
-from fluency_logger.ros_time import stamp_to_s
+from ssm_common import ros_time
+from ssm_common.cdr import CdrError, stamp_ns
+from ssm_common.cdr_arrays import TrajectoryEncoder, durations_ns
+from ssm_common.node_main import run_node
+from ssm_common.realtime import raise_dds_threads_logged
+from ssm_common.ros_time import stamp_to_s
 from ssm_supervisor import input_checks, path_preview_msg, topics
 from ssm_supervisor.capsule_markers import capsule_cylinder
 from ssm_supervisor.capsules import SkeletonError, reorder_keypoints
@@ -127,7 +127,7 @@ _STATE_COLOURS = ((0.1, 0.8, 0.2, 0.15), (0.9, 0.1, 0.1, 0.25), (0.95, 0.7, 0.1,
 
 
 def s_to_stamp(t_s: float) -> Time:
-    """A time [s] as a builtin_interfaces/Time (``fluency_logger.ros_time``)."""
+    """A time [s] as a builtin_interfaces/Time (``ssm_common.ros_time``)."""
     return ros_time.s_to_stamp(t_s, Time)
 
 
@@ -176,7 +176,7 @@ def reference_window(msg: JointTrajectory) -> ReferenceWindow:
 
 
 def stop_trajectory_bytes(result: CycleResult, encoder: TrajectoryEncoder) -> bytes:
-    """The stop as a serialized JointTrajectory (``fluency_logger.cdr_arrays``: no Python message, a tenth
+    """The stop as a serialized JointTrajectory (``ssm_common.cdr_arrays``: no Python message, a tenth
     of the cost on the stop's path): stamp = its start t0 + t_r, points every 5 ms to rest at t_s with the
     exact quintic's position, velocity and acceleration."""
     traj = result.stop_trajectory
@@ -189,7 +189,7 @@ def stop_trajectory_bytes(result: CycleResult, encoder: TrajectoryEncoder) -> by
 
 def header_stamp_s(data: bytes) -> float:
     """header.stamp [s] of a serialized message whose first field is a std_msgs/Header; 0.0 when it has
-    none (``fluency_logger.cdr.stamp_ns`` is None: too short, unset or invalid), so that such a sample is
+    none (``ssm_common.cdr.stamp_ns`` is None: too short, unset or invalid), so that such a sample is
     the oldest one, which the cycle reports as stale."""
     stamp = stamp_ns(data)
     return 0.0 if stamp is None else stamp * 1e-9
@@ -341,7 +341,7 @@ class SupervisorNode(Node):
 
     def _set_realtime_priority(self) -> None:
         """SCHED_FIFO for this thread (the executor's, which runs the cycle) where the OS allows it, and one
-        step lower for the DDS threads that deliver the inputs and send the stop (``fluency_logger.realtime``);
+        step lower for the DDS threads that deliver the inputs and send the stop (``ssm_common.realtime``);
         a log line either way. The cycle sleeps between its 20 Hz timer calls, so it cannot starve the
         machine."""
         name, default, text = REALTIME_PRIORITY_PARAMETER
@@ -356,7 +356,7 @@ class SupervisorNode(Node):
         except OSError as exc:
             self.get_logger().warning(f"no realtime priority for the cycle ({exc}): the normal scheduler")
             return
-        # the DDS threads below the cycle: they hand it its inputs (fluency_logger.realtime)
+        # the DDS threads below the cycle: they hand it its inputs (ssm_common.realtime)
         dds_priority = max(priority - 1, 1)
         raise_dds_threads_logged(dds_priority, self.get_logger())
 

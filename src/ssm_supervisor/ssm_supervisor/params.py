@@ -6,7 +6,7 @@ The values live in one place only: the parameter files of ``ssm_bringup/config``
 comment. The dataclasses here carry no defaults, so nothing can silently differ from the files; the one
 exception, ``StopTimeParams`` (owned by ``stop_time.py``), is checked against the files by the tests.
 
-The project's one parameter pattern (``fluency_logger.node_params``, whose ``ParameterError``, typing rules,
+The project's one parameter pattern (``ssm_common.node_params``, whose ``ParameterError``, typing rules,
 ``flatten`` and params-file reader this module uses and re-exports), for nested groups: flat (ROS) names are
 ``<group>.<field>`` ("zones.v_h_m_s", "stop_time.t_s_wc_s") plus the top-level "approach" and "solver".
 ``parameter_specs()`` lists them with their ROS types, so the node can declare typed parameters
@@ -30,8 +30,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from fluency_logger.node_params import ROS_STANDARD_PARAMETERS as ROS_STANDARD_PARAMETERS
-from fluency_logger.node_params import (
+from ssm_common.node_params import ROS_STANDARD_PARAMETERS as ROS_STANDARD_PARAMETERS
+from ssm_common.node_params import (
     ParameterError,
     ParameterSpec,
     check_names,
@@ -40,7 +40,7 @@ from fluency_logger.node_params import (
     params_files_given,
     typed_value,
 )
-from fluency_logger.node_params import flatten as flatten
+from ssm_common.node_params import flatten as flatten
 from ssm_supervisor.capsules import CapsuleParams
 from ssm_supervisor.feasibility import FEASIBILITY_MODES
 from ssm_supervisor.person_tracking import TrackingParams

@@ -1,4 +1,4 @@
-"""Declaring the supervisor's and the sim's parameters: the project's one way (``fluency_logger.node_params``).
+"""Declaring the supervisor's and the sim's parameters: the project's one way (``ssm_common.node_params``).
 
 A thin call of ``node_params.declare_values`` for nodes whose parameters are given as {dotted name: ROS
 type} (the supervisor's nested groups, ``params.parameter_specs``; the sim's ``sim_params.parameter_kinds``)
@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from fluency_logger.node_params import ParameterSpec, declare_values
+from ssm_common.node_params import ParameterSpec, declare_values
 
 
 def declare_parameters(

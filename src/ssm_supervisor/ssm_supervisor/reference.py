@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fluency_logger.cdr_arrays import decode_trajectory
+from ssm_common.cdr_arrays import decode_trajectory
 from ssm_supervisor.quintic import quintic_coefficients
 
 TIME_TOLERANCE_S = 1e-9  # a time this close outside the window counts as its end point
@@ -111,7 +111,7 @@ class ReferenceWindow:
 
 
 def window_from_cdr(data: bytes, joint_names) -> ReferenceWindow:
-    """The window of a serialized /panda/reference (``fluency_logger.cdr_arrays.decode_trajectory``): times =
+    """The window of a serialized /panda/reference (``ssm_common.cdr_arrays.decode_trajectory``): times =
     header stamp + time_from_start, in that order of floating-point additions (the same floats as the
     node's ``reference_window`` of the deserialized message). ``CdrError`` if the layout is not the fast one
     (the caller deserializes), ReferenceWindowError for other joints than ``joint_names``."""

@@ -21,7 +21,7 @@ CLOCK = "/clock"  # rosgraph_msgs/Clock, published by the simulated robot in sim
 
 
 def recorder_progress(recorder_name: str) -> str:
-    """std_msgs/Header on fluency_logger's recorder ``~/progress``: stamp = newest instant it recorded (the
+    """std_msgs/Header on the recorder node's ``~/progress``: stamp = newest instant it recorded (the
     sim-time lockstep waits for it; not recorded)."""
     return f"/{recorder_name}/progress"
 

@@ -10,8 +10,8 @@ import pytest
 from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from fluency_logger.cdr_arrays import TrajectoryEncoder, durations_ns
-from fluency_logger.ros_time import s_to_sec_nanosec
+from ssm_common.cdr_arrays import TrajectoryEncoder, durations_ns
+from ssm_common.ros_time import s_to_sec_nanosec
 from ssm_supervisor import topics
 from ssm_supervisor.node import STOP_SAMPLE_PERIOD_S, reference_window, stop_trajectory_bytes
 from ssm_supervisor.reference import ReferenceWindowError, window_from_cdr

@@ -9,8 +9,8 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from fluency_logger.cdr import CdrError
-from fluency_logger.cdr_arrays import JointStateEncoder, TrajectoryEncoder, decode_trajectory, durations_ns
+from ssm_common.cdr import CdrError
+from ssm_common.cdr_arrays import JointStateEncoder, TrajectoryEncoder, decode_trajectory, durations_ns
 
 NAMES = [f"panda_joint{i}" for i in range(1, 8)]
 RNG = np.random.default_rng(3)
@@ -42,7 +42,7 @@ def test_joint_state_encoder_is_the_message(stamp_ns):
 
 
 def test_durations_round_as_the_message_fields():
-    from fluency_logger.ros_time import s_to_sec_nanosec
+    from ssm_common.ros_time import s_to_sec_nanosec
 
     times = np.concatenate([np.arange(400) * 0.005, [0.9999999999, 1.0000000004, 2.3456789012345]])
     assert [divmod(int(t), 1_000_000_000) for t in durations_ns(times)] == [

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import pytest
 
-from fluency_logger.cdr import set_stamp, stamp_ns
-from fluency_logger.ros_time import (
+from ssm_common.cdr import set_stamp, stamp_ns
+from ssm_common.ros_time import (
     ns_to_sec_nanosec,
     ns_to_stamp,
     s_to_sec_nanosec,

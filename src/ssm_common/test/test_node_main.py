@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-node_main = pytest.importorskip("fluency_logger.node_main")
+node_main = pytest.importorskip("ssm_common.node_main")
 
 
 class FakeNode:

@@ -6,7 +6,7 @@ import os
 
 import pytest
 
-from fluency_logger.realtime import dds_threads, process_threads, raise_dds_threads_logged, raise_to_fifo
+from ssm_common.realtime import dds_threads, process_threads, raise_dds_threads_logged, raise_to_fifo
 
 
 def test_the_message_threads_of_fast_dds_are_chosen(tmp_path) -> None:
@@ -44,7 +44,7 @@ def test_a_refusal_is_an_error_and_an_ended_thread_is_skipped() -> None:
 
 
 def test_the_logged_raise_says_what_happened(monkeypatch) -> None:
-    import fluency_logger.realtime as rt
+    import ssm_common.realtime as rt
 
     lines = []
 

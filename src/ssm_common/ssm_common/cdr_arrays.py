@@ -4,7 +4,7 @@ The simulated robot publishes a JointState every 1 ms and a 51-point JointTrajec
 every 10 ms, and the supervisor reads every reference. Built as Python messages and serialized by rclpy, a
 reference costs about 0.2 ms to publish and 0.4 ms to read (deserialize and convert); here its layout is
 computed once (``_Layout``: the offset of every field, with XCDR1's alignment of each primitive to its size
-relative to the payload start, ``fluency_logger.cdr``) and a message is a copy of a template with its stamp
+relative to the payload start, ``ssm_common.cdr``) and a message is a copy of a template with its stamp
 and its float64 values written or read through index arrays: tens of microseconds. What rclpy deserializes
 from these bytes is the message built field by field (the tests compare them; only the padding bytes, which
 rclpy leaves uninitialised, and its trailing slack differ from ``serialize_message``'s).

@@ -6,8 +6,8 @@ replay), the tracker's MCAP recordings and the bag tools. The message class is t
 ``builtin_interfaces.msg.Time`` or ``Duration`` as ``stamp_type`` (the default, ``dict``, gives the
 ``{"sec": ..., "nanosec": ...}`` form that ``mcap_ros2`` serialises), so this module imports nothing of ROS.
 
-Reading the stamp of a *serialized* message without deserialising it is ``fluency_logger.cdr.stamp_ns``;
-the ``ros2msg`` schema text of a type is ``fluency_logger.message_definitions``.
+Reading the stamp of a *serialized* message without deserialising it is ``ssm_common.cdr.stamp_ns``;
+the ``ros2msg`` schema text of a type is ``ssm_common.message_definitions``.
 
 Bad input: a non-finite time in seconds raises ValueError (``math.floor``); negative times are represented
 as ROS does (sec < 0, 0 <= nanosec < 1e9). ``stamp_to_s`` and ``stamp_to_ns`` read any object with ``sec``
