@@ -17,12 +17,12 @@
   which the node's ``main`` prints before it exits with status 2;
 - ``help_lines`` gives the ``--help`` table: name, type, default, meaning.
 
-Users: ``fluency_logger.logger_params`` (recorder, replay, its ``data/<node>.yaml``), ``human_tracker.tracker_params``
-(``data/tracker.yaml``), ``panda_sim_bridge.sim_params`` (the ``sim`` section of ssm_bringup's
-``cell.yaml``; its doubles also take integers) and ``ssm_supervisor.params`` (nested groups, dotted names
-``zones.v_h_m_s``, the files of ssm_bringup's ``config``; ``ssm_supervisor.params_node`` declares them).
-This is the lowest package (``ssm_common``), so every node can import it. The pure part (specs, typing, files) needs no
-rclpy; ``declare_values`` imports it when called.
+Users: ``fluency_logger.logger_params`` (recorder, replay, its ``data/<node>.yaml``),
+``human_tracker.tracker_params`` (``data/tracker.yaml``), ``panda_sim_bridge.sim_params`` (the ``sim``
+section of ssm_bringup's ``cell.yaml``; its doubles also take integers) and ``ssm_supervisor.params``
+(nested groups, dotted names ``zones.v_h_m_s``, the files of ssm_bringup's ``config``;
+``ssm_supervisor.params_node`` declares them). This is the lowest package (``ssm_common``), so every node can
+import it. The pure part (specs, typing, files) needs no rclpy; ``declare_values`` imports it when called.
 """
 
 from __future__ import annotations
