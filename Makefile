@@ -14,7 +14,7 @@ PKGS := ssm_common ssm_supervisor human_tracker panda_sim_bridge fluency_logger 
 MSGS := $(wildcard src/ssm_interfaces/msg/*.msg) src/ssm_interfaces/CMakeLists.txt src/ssm_interfaces/package.xml
 PYPKG_META := $(foreach p,$(PKGS),src/$(p)/setup.py src/$(p)/setup.cfg)
 
-.PHONY: setup demo test test-load test-cell bench study safety lint clean help
+.PHONY: setup demo test test-load test-cell bench study safety lint params clean help
 
 help:
 	@echo "make demo   run one simulated cell (Test A, Approach 1 or APPROACH=speed_scaling, real time), print metrics, bag and plot"
@@ -25,6 +25,7 @@ help:
 	@echo "make study  the 27-participant study (Approaches 1-4; camera, true keypoints, the paper's check) -> build/study/"
 	@echo "make safety the adversarial safety suite (2000 episodes per approach) -> build/bench/safety.json"
 	@echo "make lint   ruff check and format check"
+	@echo "make params regenerate the supervisor's complete parameter files config/<approach>.yaml from their layers"
 	@echo "make setup  venv, pinned packages, interface build, editable packages (idempotent)"
 
 setup: $(VENV)/.stamp-packages
@@ -70,6 +71,11 @@ test-load: setup
 	echo "test-load: $(BUSY) busy loops (pids$$pids)"; \
 	trap 'kill $$pids 2>/dev/null || true' EXIT INT TERM; \
 	$(MAKE) --no-print-directory test
+
+# The supervisor's complete parameter files, generated from supervisor_common.yaml + approaches/<approach>.yaml
+# (ssm_bringup.param_layers; a test checks that they are up to date).
+params: setup
+	$(ENV) ssm-params --all
 
 test-cell: setup
 	$(ENV) python -m pytest -m cell tests/test_cell.py

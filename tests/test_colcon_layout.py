@@ -79,6 +79,11 @@ def test_bringup_installs_launch_and_parameter_files(colcon_install: Path) -> No
     share = colcon_install / "ssm_bringup/share/ssm_bringup"
     source = ROOT / "src/ssm_bringup"
     for folder in ("config", "launch"):
-        expected = sorted(p.name for p in (source / folder).iterdir() if p.is_file())
+        expected = sorted(
+            p.relative_to(source).as_posix() for p in (source / folder).rglob("*") if p.is_file()
+        )
         assert expected, f"src/ssm_bringup/{folder} is empty"
-        assert sorted(p.name for p in (share / folder).iterdir()) == expected
+        installed = sorted(
+            p.relative_to(share).as_posix() for p in (share / folder).rglob("*") if p.is_file()
+        )
+        assert installed == expected

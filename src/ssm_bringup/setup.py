@@ -42,6 +42,7 @@ setup(
             "ssm-study-compare = ssm_bringup.study_compare:main",
             "ssm-safety = ssm_bringup.safety_cli:main",
             "ssm-sweep = ssm_bringup.sweep:main",
+            "ssm-params = ssm_bringup.params_cli:main",
         ],
     },
 )

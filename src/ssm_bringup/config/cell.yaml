@@ -1,5 +1,5 @@
-# Settings of the cell's other nodes (the supervisor's parameters are in optimal.yaml, linear_search.yaml,
-# static.yaml). The launcher (ssm-cell) and launch/cell.launch.py pass this file to the tracker, the
+# Settings of the cell's other nodes (the supervisor's parameters are in <approach>.yaml, generated from
+# supervisor_common.yaml and approaches/<approach>.yaml). The launcher (ssm-cell) and launch/cell.launch.py pass this file to the tracker, the
 # simulated robot and the recorder; the options of a run (test, participant, rate, ...) come on top as -p.
 # The tracker, recorder and replay get their packaged defaults first (human_tracker/data/tracker.yaml,
 # fluency_logger/data/recorder.yaml, replay.yaml: every parameter, each with its source); their sections

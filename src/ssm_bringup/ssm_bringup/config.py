@@ -2,7 +2,9 @@
 
 On a ROS 2 install (colcon) the files are found through the ament index; in the project's venv (editable
 install) ``tools/link_packages.py`` links the same folder into the venv's share/, and the source tree is the
-fallback when neither exists (e.g. running from a plain checkout).
+fallback when neither exists (e.g. running from a plain checkout). The supervisor's files are layers
+(``supervisor_common.yaml``, ``approaches/<approach>.yaml``) and the complete ``<approach>.yaml`` generated
+from them (``param_layers``, ``ssm-params``).
 """
 
 from __future__ import annotations
@@ -10,12 +12,6 @@ from __future__ import annotations
 from pathlib import Path
 
 PACKAGE = "ssm_bringup"
-APPROACH_FILES = {
-    "optimal": "optimal.yaml",
-    "linear_search": "linear_search.yaml",
-    "static": "static.yaml",
-    "speed_scaling": "speed_scaling.yaml",
-}
 
 
 class ConfigError(FileNotFoundError):
@@ -39,8 +35,9 @@ def config_dir() -> Path:
 
 
 def config_path(name: str) -> Path:
-    """Path of the parameter file ``name`` (e.g. "optimal.yaml", or an approach name: "optimal")."""
-    filename = APPROACH_FILES.get(name, name)
+    """Path of the parameter file ``name`` (e.g. "optimal.yaml", or an approach name: "optimal", whose
+    complete file ``<approach>.yaml`` is generated from its layers, ``param_layers``)."""
+    filename = name if name.endswith(".yaml") else f"{name}.yaml"
     path = config_dir() / filename
     if not path.is_file():
         known = sorted(p.name for p in config_dir().glob("*.yaml"))
