@@ -145,7 +145,9 @@ def test_compiled_decoder_matches_mcap_ros2(type_name: str, data: bytes) -> None
     fast = compile_decoder(type_name, text)(data)
     slow = generate_dynamic(type_name, text)[type_name](data)
 
-    from fluency_logger.bag_reader import _flatten  # mcap_ros2's message as the flat dict of cdr_decoder
+    from fluency_logger.trace_decoding import (
+        flatten_message as _flatten,  # mcap_ros2's message as the flat dict of cdr_decoder
+    )
 
     expected = _flatten(slow)
 
