@@ -77,8 +77,8 @@ def _shorten(text: str, limit: int = 240) -> str:
 
 
 def sim_rows() -> list[tuple[str, str, str]]:
-    """(name, default, meaning) of the simulated robot's node parameters (``panda_sim_bridge.node.PARAMETERS``)."""
-    from panda_sim_bridge.node import PARAMETERS
+    """(name, default, meaning) of the simulated robot's node parameters (``panda_sim_bridge.sim_help.PARAMETERS``)."""
+    from panda_sim_bridge.sim_help import PARAMETERS
 
     return [(name, _value_text(default), text) for name, default, text in PARAMETERS]
 

@@ -44,16 +44,17 @@ from trajectory_msgs.msg import JointTrajectory
 from panda_sim_bridge import lockstep as ls
 from panda_sim_bridge.arm import ArmConfig
 from panda_sim_bridge.executor import ExecutorConfig
+from panda_sim_bridge.loop_stats import LoopStats
 from panda_sim_bridge.preview import PreviewCadence, message_fields, scaling_preview
+from panda_sim_bridge.sim_help import PARAMETERS as PARAMETERS
+from panda_sim_bridge.sim_help import described, print_help
 from panda_sim_bridge.sim_params import (
     NODE_NAME,
     ParameterError,
     SimParams,
     from_ros_parameters,
     off_if_zero,
-    packaged_file,
     packaged_values,
-    parameter_help,
     parameter_kinds,
     recorders,
     supervisor_timing,
@@ -69,7 +70,7 @@ from ssm_common.node_main import run_node
 from ssm_common.realtime import raise_dds_threads_logged
 from ssm_common.ros_time import ns_to_sec_nanosec, stamp_to_ns
 from ssm_supervisor import topics
-from ssm_supervisor.params import parameter_notes, params_file_given
+from ssm_supervisor.params import params_file_given
 from ssm_supervisor.params_node import declare_parameters
 from ssm_supervisor.robot_model import JOINT_NAMES, PandaModel
 
@@ -80,111 +81,8 @@ WARMUP_TICKS = 1000  # loop statistics leave out the first second (DDS discovery
 STOP_DELAYS_KEPT = 10_000  # stop delays kept for the loop statistics (a stop every cycle for over 8 min)
 
 
-def parameter_table() -> tuple[tuple[str, object, str], ...]:
-    """(name, packaged value, help) of every parameter (``sim --help``, docs/parameters.md)."""
-    try:
-        values = packaged_values()
-    except ParameterError:
-        values = {}
-    return tuple((name, values.get(name, "?"), text) for name, text in parameter_help().items())
-
-
-PARAMETERS = parameter_table()
-
-
-def described() -> dict[str, str]:
-    """{name: help text and the packaged value's source} (the ROS parameters' descriptions)."""
-    try:
-        notes = parameter_notes(packaged_file(), NODE_NAME)
-    except (ParameterError, OSError):
-        notes = {}
-    return {
-        name: f"{text} (packaged: {notes[name]})" if notes.get(name) else text
-        for name, text in parameter_help().items()
-    }
-
-
-TOPICS = (
-    (
-        "publishes",
-        "/joint_states",
-        "sensor_msgs/JointState",
-        "1 kHz, panda_joint1..7, position velocity effort",
-    ),
-    ("publishes", "/panda/reference", "trajectory_msgs/JointTrajectory", "next 0.25 s every 5 ms, 100 Hz"),
-    ("publishes", "/panda/task_status", "ssm_interfaces/TaskStatus", "50 Hz"),
-    ("publishes", "/clock", "rosgraph_msgs/Clock", "every clock_period_s of sim time (sim-time runs only)"),
-    (
-        "publishes",
-        "/panda/scaling_preview",
-        "ssm_interfaces/ScalingPreview",
-        "speed_override only: on change, at least once per supervisor period",
-    ),
-    (
-        "subscribes",
-        "/ssm/stop_trajectory",
-        "trajectory_msgs/JointTrajectory",
-        "header.stamp = start t0 + t_r",
-    ),
-    ("subscribes", "/ssm/status", "ssm_interfaces/SafetyStatus", "watchdog and clear_to_resume"),
-)
-
-
-def print_help() -> None:
-    print("sim: the simulated Franka Emika Panda (panda_sim_bridge)\n")
-    print("usage: sim [--ros-args [--params-file FILE] -p name:=value ...]\n")
-    print("Without a parameter file the values below (the sim section of ssm_bringup's cell.yaml) are used;")
-    print("a parameter file given must hold every parameter.\n\nparameters (name, packaged value, meaning):")
-    for name, default, text in PARAMETERS:
-        print(f"  {name:<24} {default!r:<12} {text}")
-    print("\ntopics:")
-    for kind, topic, msg_type, text in TOPICS:
-        print(f"  {kind:<10} {topic:<22} {msg_type:<32} {text}")
-
-
 def _deserialize_trajectory(data: bytes) -> JointTrajectory:
     return deserialize_message(data, JointTrajectory)
-
-
-class LoopStats:
-    """Publication instants of /joint_states (monotonic ns) and what they say about the 1 ms loop."""
-
-    def __init__(self, capacity: int = 20 * 60 * 1000):
-        self.t_ns = np.zeros(capacity, dtype=np.int64)  # publication instant
-        self.late_ns = np.zeros(capacity, dtype=np.int64)  # wake-up after the tick's deadline
-        self.work_ns = np.zeros(capacity, dtype=np.int64)  # wake-up to publication (inputs, step, message)
-        self.n = 0
-        self.catch_up_ticks = 0
-
-    def record(self, t_ns: int, late_ns: int, work_ns: int) -> None:
-        if self.n < self.t_ns.shape[0]:
-            self.t_ns[self.n] = t_ns
-            self.late_ns[self.n] = late_ns
-            self.work_ns[self.n] = work_ns
-            self.n += 1
-
-    def summary(self, start: int = 0, expected_period_s: float = 1e-3) -> dict:
-        t = self.t_ns[start : self.n].astype(float) * 1e-9
-        if t.shape[0] < 3:
-            return {"ticks": int(t.shape[0])}
-        periods = np.diff(t)
-        within = np.abs(periods - expected_period_s) <= 0.5e-3
-        return {
-            "ticks": int(t.shape[0]),
-            "duration_s": float(t[-1] - t[0]),
-            "rate_hz": float(periods.shape[0] / (t[-1] - t[0])),
-            "period_ms_mean": float(1e3 * periods.mean()),
-            "period_ms_p50": float(1e3 * np.percentile(periods, 50)),
-            "period_ms_p99": float(1e3 * np.percentile(periods, 99)),
-            "period_ms_max": float(1e3 * periods.max()),
-            "period_ms_min": float(1e3 * periods.min()),
-            "fraction_within_0p5ms": float(within.mean()),
-            "catch_up_ticks": int(self.catch_up_ticks),
-            "wake_late_ms_p99": float(1e-6 * np.percentile(self.late_ns[start : self.n], 99)),
-            "wake_late_ms_max": float(1e-6 * self.late_ns[start : self.n].max()),
-            "work_ms_p99": float(1e-6 * np.percentile(self.work_ns[start : self.n], 99)),
-            "work_ms_max": float(1e-6 * self.work_ns[start : self.n].max()),
-        }
 
 
 def declare_sim_parameters(node: Node, file_given: bool) -> SimParams:

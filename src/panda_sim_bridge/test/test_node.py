@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from panda_sim_bridge.node import print_help
+from panda_sim_bridge.sim_help import print_help
 
 
 def _sim_executable() -> str:
