@@ -394,6 +394,27 @@ def test_starts_without_arguments_on_the_packaged_parameters(ros_node, spin, pro
     assert "approach optimal" in processes.output(proc)
 
 
+@pytest.mark.ros
+def test_takes_the_parameter_layers_as_two_params_files(ros_node, spin, processes) -> None:
+    """The layers of ssm_bringup/config given as two --params-file, the later overriding (ROS 2 merges them):
+    together they give every parameter (a missing one would exit 2), and the approach is the later one's."""
+    from ssm_interfaces.msg import SafetyStatus
+
+    config = PARAMS.parent
+    statuses = []
+    ros_node.create_subscription(SafetyStatus, "/ssm/status", statuses.append, 10)
+    layers = [
+        "--params-file",
+        str(config / "supervisor_common.yaml"),
+        "--params-file",
+        str(config / "approaches/static.yaml"),
+    ]
+    proc = processes.start(SUPERVISOR, "--ros-args", *layers, name="supervisor_layers")
+    assert spin(ros_node, lambda: proc.poll() is not None or len(statuses) >= 3, 60.0), processes.output(proc)
+    assert proc.poll() is None, processes.output(proc)
+    assert statuses[-1].approach == "static" and "approach static" in processes.output(proc)
+
+
 @pytest.mark.parametrize(
     "old, new, named",
     [
