@@ -1,0 +1,39 @@
+"""One concept per module (issue 25): a module of src/ past about 600 lines says at its top why it is one
+module (its docstring, within its first 3000 characters, has the words "one module"), or is split."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+LIMIT_LINES = 600
+# Long modules being split or explained by work in progress when this test was written (issue 25: the
+# supervisor's cycle and node and speed scaling in main, the tracker's camera and calibration by another
+# branch, the study report); each entry is removed when its module is split or states its reason.
+PENDING = {
+    "src/ssm_supervisor/ssm_supervisor/cycle.py",
+    "src/ssm_supervisor/ssm_supervisor/node.py",
+    "src/ssm_supervisor/ssm_supervisor/speed_scaling.py",
+    "src/human_tracker/human_tracker/camera.py",
+    "src/human_tracker/human_tracker/calibration.py",
+    "src/ssm_bringup/ssm_bringup/study_report.py",
+}
+
+
+def long_modules_without_a_reason() -> set[str]:
+    found = set()
+    for path in (ROOT / "src").rglob("*.py"):
+        rel = path.relative_to(ROOT).as_posix()
+        if "/test/" in rel:
+            continue
+        text = path.read_text(encoding="utf-8")
+        if text.count("\n") > LIMIT_LINES and "one module" not in text[:3000].lower():
+            found.add(rel)
+    return found
+
+
+def test_no_module_past_600_lines_without_a_reason_at_its_top() -> None:
+    new = sorted(long_modules_without_a_reason() - PENDING)
+    assert not new, (
+        f"past {LIMIT_LINES} lines without saying why it is one module (split it, or say why): {new}"
+    )
