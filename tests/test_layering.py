@@ -24,11 +24,6 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("ssm_bringup",),  # the cell, the launcher, the study
 )
 PACKAGES = tuple(name for layer in LAYERS for name in layer)
-# The import circles known when this test was written, each as a pair of modules; their edges are left out.
-KNOWN_CIRCLES = {
-    # fixed by issue 23's work in main; remove at merge
-    ("ssm_supervisor.cycle", "ssm_supervisor.speed_scaling"),
-}
 
 
 def module_files() -> dict[str, Path]:
@@ -124,11 +119,6 @@ def circles(graph: Mapping[str, Iterable[str]]) -> list[list[str]]:
     return sorted(found)
 
 
-def without_known_circles(graph: Mapping[str, set[str]]) -> dict[str, set[str]]:
-    pairs = {frozenset(pair) for pair in KNOWN_CIRCLES}
-    return {a: {b for b in targets if frozenset((a, b)) not in pairs} for a, targets in graph.items()}
-
-
 def package_of(module: str) -> str:
     return module.partition(".")[0]
 
@@ -185,7 +175,7 @@ def test_the_graph_sees_the_modules_and_their_imports() -> None:
 
 
 def test_no_import_circle_among_the_modules_of_src() -> None:
-    found = circles(without_known_circles(import_graph()))
+    found = circles(import_graph())
     assert not found, "import circles (each: modules that import each other): " + "; ".join(
         " <-> ".join(c) for c in found
     )

@@ -9,14 +9,13 @@ ROOT = Path(__file__).resolve().parent.parent
 LIMIT_LINES = 600
 # Long modules being split or explained by work in progress when this test was written (issue 25: the
 # supervisor's cycle and node and speed scaling in main, the tracker's camera and calibration by another
-# branch, the study report); each entry is removed when its module is split or states its reason.
+# branch); each entry is removed when its module is split or states its reason.
 PENDING = {
     "src/ssm_supervisor/ssm_supervisor/cycle.py",
     "src/ssm_supervisor/ssm_supervisor/node.py",
     "src/ssm_supervisor/ssm_supervisor/speed_scaling.py",
     "src/human_tracker/human_tracker/camera.py",
     "src/human_tracker/human_tracker/calibration.py",
-    "src/ssm_bringup/ssm_bringup/study_report.py",
 }
 
 

@@ -21,6 +21,7 @@ YAML_FILES = (
     ("src/ssm_bringup/config/approaches/linear_search.yaml", "the supervisor, Approach 2's own keys"),
     ("src/ssm_bringup/config/approaches/static.yaml", "the supervisor, Approach 3's own keys"),
     ("src/ssm_bringup/config/approaches/speed_scaling.yaml", "the supervisor, Approach 4's own keys"),
+    ("src/ssm_bringup/config/approaches/pfl_scaling.yaml", "the supervisor, Approach 5's own keys"),
     ("src/ssm_bringup/config/cell.yaml", "the cell's other nodes, as the launcher and the launch file start them"),
     ("src/human_tracker/human_tracker/data/participants.yaml", "the synthetic participants"),
     ("src/human_tracker/human_tracker/data/body.yaml", "the walking body"),

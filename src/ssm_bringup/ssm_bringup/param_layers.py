@@ -13,7 +13,8 @@ every parameter given, unknown ones refused).
 text merge keeps every comment (the sources, and the parameters' help text, ``params.parameter_notes``):
 the complete file is the first layer's body with each overridden line replaced by the later layer's line,
 new top-level values first and new groups last, as the files are written (one key per line, at most
-``<group>.<field>``). Adding an approach is one small file in ``config/approaches``.
+``<group>.<field>``). Its header: the last layer's title (its header above a lone ``#`` line) and the first
+layer's notes (the common file's header below that line). Adding an approach is one small file in ``config/approaches``.
 """
 
 from __future__ import annotations
@@ -130,13 +131,19 @@ def _merge_entries(layers: Sequence[_Layer]) -> list[str]:
     return body
 
 
+def _paragraphs(header: list[str]) -> tuple[list[str], list[str]]:
+    """A layer's header comments above and below its first lone '#' line (blank lines dropped)."""
+    lines = [line for line in header if line.strip()]
+    if "#" not in lines:
+        return lines, []
+    cut = lines.index("#")
+    return lines[:cut], lines[cut + 1 :]
+
+
 def _title_and_notes(layers: Sequence[_Layer]) -> tuple[list[str], list[str]]:
-    """The last layer's first header line (its title) and the first layer's notes: its header below the
-    first lone '#' line."""
-    title = next(([line] for line in layers[-1].header if line.startswith("#")), [])
-    header = layers[0].header
-    notes = header[header.index("#") + 1 :] if "#" in header else []
-    return title, [line for line in notes if line.strip()]
+    """The complete file's header: the last layer's title (its header above the first lone '#' line) and
+    the first layer's notes (its header below that line)."""
+    return _paragraphs(layers[-1].header)[0], _paragraphs(layers[0].header)[1]
 
 
 def layer_values(paths: Sequence[str | Path], node_name: str = NODE_NAME) -> dict[str, Any]:

@@ -24,7 +24,7 @@ from ssm_common.node_params import ParameterError, file_values
 from ssm_supervisor.params import load_params, parameter_notes
 
 CONFIG = source_config_dir()
-APPROACHES = ("linear_search", "optimal", "speed_scaling", "static")
+APPROACHES = ("linear_search", "optimal", "pfl_scaling", "speed_scaling", "static")
 
 
 def _layer(path: Path, body: str) -> Path:

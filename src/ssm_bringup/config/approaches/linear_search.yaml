@@ -1,4 +1,5 @@
 # Supervisor parameters, Approach 2: dynamic safety zones with linear search of the stop time (paper 2.2.2).
+#
 # Only this approach's own keys; every other value is in ../supervisor_common.yaml (ssm-params merges them
 # into ../linear_search.yaml, the complete file that `--params-file` takes).
 supervisor:

@@ -1,4 +1,5 @@
 # Supervisor parameters, Approach 4: speed scaling, slow down instead of stopping (issue 14; paper section 5).
+#
 # Only this approach's own keys; every other value is in ../supervisor_common.yaml (ssm-params merges them
 # into ../speed_scaling.yaml, the complete file that `--params-file` takes).
 supervisor:

@@ -1,4 +1,5 @@
 # Supervisor parameters, Approach 3: static safety zones (paper section 2.2.3).
+#
 # Only this approach's own keys; every other value is in ../supervisor_common.yaml (ssm-params merges them
 # into ../static.yaml, the complete file that `--params-file` takes).
 supervisor:
