@@ -13,9 +13,9 @@ from mcap_ros2._dynamic import generate_dynamic
 
 from fluency_logger.bag_reader import BagError, iter_raw_messages, message_counts, read_bag, resolve_mcap_path
 from fluency_logger.bag_writer import BagWriter
-from fluency_logger.cdr import CdrError, set_stamp, stamp_ns
 from fluency_logger.cdr_decoder import compile_decoder
-from fluency_logger.message_definitions import load_definition
+from ssm_common.cdr import CdrError, set_stamp, stamp_ns
+from ssm_common.message_definitions import load_definition
 
 sys.path.insert(0, str(Path(__file__).parent))
 import logger_messages as lm
@@ -145,7 +145,9 @@ def test_compiled_decoder_matches_mcap_ros2(type_name: str, data: bytes) -> None
     fast = compile_decoder(type_name, text)(data)
     slow = generate_dynamic(type_name, text)[type_name](data)
 
-    from fluency_logger.bag_reader import _flatten  # mcap_ros2's message as the flat dict of cdr_decoder
+    from fluency_logger.trace_decoding import (
+        flatten_message as _flatten,  # mcap_ros2's message as the flat dict of cdr_decoder
+    )
 
     expected = _flatten(slow)
 
