@@ -49,6 +49,7 @@ KEYPOINT_STATUS: tuple[str, ...] = (
     "outside_image",
     "not_detected",  # missing keypoint (dropped by the detector, NaN, or absent from a recording)
     "zero_depth",  # too few valid depth pixels around the keypoint
+    "inconsistent",  # fusion (fusion.py): every observation rejected (faster than a body part can move)
 )
 STATUS = {name: np.uint8(i) for i, name in enumerate(KEYPOINT_STATUS)}
 

@@ -22,12 +22,16 @@ class FrameError(ValueError):
 
 @dataclass(frozen=True)
 class Person:
-    """One tracked person: keypoints (18, 3) [m], confidence (18,) in [0, 1], status codes (18,)."""
+    """One tracked person: keypoints (18, 3) [m], confidence (18,) in [0, 1], status codes (18,); with
+    several cameras (fusion.py) a position bound per keypoint (18,) [m] (None: unknown, the supervisor
+    then uses its global Z_d) and the names of the cameras the skeleton used."""
 
     person_id: int
     keypoints_m: np.ndarray
     confidence: np.ndarray
     status: np.ndarray = field(default_factory=lambda: np.zeros(NUM_KEYPOINTS, dtype=np.uint8))
+    position_uncertainty_m: np.ndarray | None = None
+    cameras: tuple[str, ...] = ()
 
     @classmethod
     def checked(cls, person_id: int, keypoints_m, confidence, status=None) -> Person:

@@ -31,7 +31,10 @@ import numpy as np
 from human_tracker import camera as cam
 from human_tracker.body import Walker, surface_to_joint_m
 from human_tracker.calibration import CalibrationError, load_calibration, simulate_calibration
+from human_tracker.cameras import CameraSpec, RigError, load_rig, resolve_rig_calibration
 from human_tracker.frames import Person, SkeletonFrame
+from human_tracker.fusion import FusedArrays, FusionParams, fuse_arrays, load_fusion_params
+from human_tracker.keypoint_bound import KeypointBounds, load_keypoint_bounds
 from human_tracker.mcap_recordings import read_depth_mcap, read_skeletons_mcap
 from human_tracker.participants import Participant
 from human_tracker.paths import FloorPlan, HumanPath, load_floor_plan
@@ -94,6 +97,12 @@ class FrameArrays:
     confidence: np.ndarray  # (F, P, 18)
     status: np.ndarray  # (F, P, 18) uint8, camera.KEYPOINT_STATUS
     truth_m: np.ndarray  # (F, P, 18, 3) the true joint centres
+    # several cameras (``cameras``): per keypoint the bound [m] (keypoint_bound.py; NaN: unknown), the depth
+    # of its nearest used camera [m], how many cameras were used; per person (F, P, C) which cameras
+    uncertainty_m: np.ndarray | None = None
+    depth_m: np.ndarray | None = None
+    n_cameras: np.ndarray | None = None
+    camera_used: np.ndarray | None = None
 
 
 @lru_cache(maxsize=16)
@@ -137,10 +146,12 @@ def camera_keypoints(
     t_base_cam_est: np.ndarray,
     surface_to_joint_m: np.ndarray,
     seed: int,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    with_depth: bool = False,
+):
     """The camera pipeline on true keypoints (F, P, 18, 3) in panda_link0: the 2D detector, the depth
     window around each keypoint, back-projection, then the calibrated pose T_base_cam (the estimate, not the
-    truth). Returns keypoints (F, P, 18, 3) [m], confidence (F, P, 18) and status codes (F, P, 18)."""
+    truth). Returns keypoints (F, P, 18, 3) [m], confidence (F, P, 18) and status codes (F, P, 18) (and,
+    ``with_depth``, each keypoint's measured depth z in the camera (F, P, 18) [m])."""
     det = cam.detect_keypoints(scene, truth_m, surface_to_joint_m, camera.intrinsics, camera.detector, seed)
     bp_params = camera.backprojection
     win = cam.window_depths_from_scene(
@@ -157,7 +168,43 @@ def camera_keypoints(
         det.status,
         camera.depth.noise_c_per_m,
     )
-    return cam.transform_points(t_base_cam_est, bp.points_m), bp.confidence, bp.status
+    kp = cam.transform_points(t_base_cam_est, bp.points_m)
+    if with_depth:
+        return kp, bp.confidence, bp.status, bp.points_m[..., 2]
+    return kp, bp.confidence, bp.status
+
+
+CAMERA_SEED_STRIDE = 1_000_003  # camera c of a rig draws its noise with seed + c x stride (independent)
+
+
+def rig_keypoints(
+    truth_m: np.ndarray,
+    scene: cam.Scene,
+    camera: cam.CameraModel,
+    specs: Sequence[CameraSpec],
+    t_ests: Sequence[np.ndarray],
+    surface_to_joint_m: np.ndarray,
+    seed: int,
+    t_s: np.ndarray,
+    params: FusionParams,
+    bounds: KeypointBounds | None = None,
+) -> FusedArrays:
+    """``camera_keypoints`` through every camera of the rig (each its true pose in the scene, its own
+    calibration and noise seed), then fused frame by frame (``fusion.fuse_frame``; one fusion state over
+    the block) and bounded (``keypoint_bound``)."""
+    per = [
+        camera_keypoints(
+            truth_m,
+            replace(scene, t_base_cam=spec.t_base_cam),
+            camera,
+            t_est,
+            surface_to_joint_m,
+            seed + CAMERA_SEED_STRIDE * c,
+            with_depth=True,
+        )
+        for c, (spec, t_est) in enumerate(zip(specs, t_ests, strict=True))
+    ]
+    return fuse_arrays(per, t_s, params, bounds)
 
 
 class SyntheticSource(SkeletonSource):
@@ -177,6 +224,7 @@ class SyntheticSource(SkeletonSource):
         calibration=None,
         floor_plan: FloorPlan | None = None,
         chunk_frames: int = 60,
+        cameras: int | Sequence[CameraSpec] | None = None,
     ):
         people = [participants] if isinstance(participants, Participant) else list(participants)
         if not people:
@@ -191,7 +239,24 @@ class SyntheticSource(SkeletonSource):
         self.t_base_cam_true = default_pose if t_base_cam is None else np.asarray(t_base_cam, dtype=float)
         self.camera_pipeline = bool(camera_pipeline)
         self.seed = int(seed)
-        self.t_base_cam_est = resolve_calibration(calibration, self.t_base_cam_true, self.seed)
+        self.t_base_cam_est = resolve_calibration(
+            calibration if cameras is None or isinstance(calibration, np.ndarray | str | None) else None,
+            self.t_base_cam_true,
+            self.seed,
+        )
+        # several cameras (cameras.yaml): each calibrated from its own ArUco view unless told otherwise
+        self.rig: tuple[CameraSpec, ...] = ()
+        self.rig_t_est: list[np.ndarray] = []
+        if cameras is not None:
+            try:
+                self.rig = load_rig().select(cameras) if isinstance(cameras, int) else tuple(cameras)
+                self.rig_t_est = resolve_rig_calibration(self.rig, calibration, self.seed)
+            except RigError as e:
+                raise SourceError(str(e)) from e
+            self.t_base_cam_true = self.rig[0].t_base_cam
+            self.t_base_cam_est = self.rig_t_est[0]
+            self._fusion = load_fusion_params(self.camera)
+            self._bounds = load_keypoint_bounds()
         self.frame_period_s = 1.0 / self.camera.fps
         self.walkers = [Walker(p, self.path, self.floor_plan.floor_z_m) for p in people]
         self.participants = tuple(people)
@@ -242,6 +307,31 @@ class SyntheticSource(SkeletonSource):
             conf = np.ones(truth.shape[:3], dtype=np.float32)
             status = np.zeros(truth.shape[:3], dtype=np.uint8)
             return FrameArrays(idx, t, truth.copy(), conf, status, truth)
+        if self.rig:
+            fused = rig_keypoints(
+                truth,
+                scene,
+                self.camera,
+                self.rig,
+                self.rig_t_est,
+                self._surface,
+                self.seed,
+                t,
+                self._fusion,
+                self._bounds,
+            )
+            return FrameArrays(
+                idx,
+                t,
+                fused.keypoints_m,
+                fused.confidence,
+                fused.status,
+                truth,
+                fused.uncertainty_m,
+                fused.depth_m,
+                fused.n_cameras,
+                fused.camera_used,
+            )
         kp, conf, status = camera_keypoints(
             truth, scene, self.camera, self.t_base_cam_est, self._surface, self.seed
         )
@@ -261,8 +351,18 @@ class SyntheticSource(SkeletonSource):
             raise SourceError(f"frame index must be >= 0, got {index}")
         c, i = divmod(int(index), self.chunk_frames)
         a = self._chunk(c)
+        names = tuple(spec.name for spec in self.rig)
         people = tuple(
-            Person(p, a.keypoints_m[i, p], a.confidence[i, p], a.status[i, p])
+            Person(
+                p,
+                a.keypoints_m[i, p],
+                a.confidence[i, p],
+                a.status[i, p],
+                None if a.uncertainty_m is None else a.uncertainty_m[i, p],
+                ()
+                if a.camera_used is None
+                else tuple(n for n, u in zip(names, a.camera_used[i, p], strict=True) if u),
+            )
             for p in range(a.keypoints_m.shape[1])
         )
         return SkeletonFrame(int(index), float(a.t_s[i]), people, BASE_FRAME)
