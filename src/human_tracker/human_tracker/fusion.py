@@ -7,9 +7,10 @@ confidence, a status and the keypoint's depth z in that camera. Per frame:
    distance of the keypoints both see is <= ``association.gate_m``; pairs are matched by the smallest
    median distance (``scipy.optimize.linear_sum_assignment``). A person seen by one camera only is a
    person of its own.
-2. **Expected error** of observation i (1 SD, per axis): sigma_i^2 = ((c z_i^2)^2 + (s_px z_i / f)^2 +
-   s0^2) / (score_i / score_visible)^2: the depth model's sigma(z), the detector's pixel noise at that
-   depth, a floor s0; a lower detector score (occluded keypoint) widens it.
+2. **Expected error** of observation i: sigma_i^2 = (c z_i^2)^2 + (s_px z_i / f)^2 + s0^2 + g_i^2: the
+   depth model's sigma(z), the detector's pixel noise at that depth, a floor s0, and for an occluded
+   keypoint the gap g_i to its occluder that its score tells (camera.py: the score falls linearly from
+   the visible to the occluded score as g goes from 0 to ``occlusion_full_m``).
 3. **Rejection.** An observation farther than v_max dt + k sigma_i + band from the person's last fused
    keypoint (dt since it was fused) is inconsistent with physical speed: rejected (after
    ``MAX_REJECTED_FRAMES`` frames in a row the keypoint starts afresh, so a wrong first fix cannot lock a
@@ -60,6 +61,8 @@ class FusionParams:
     noise_px: float = 1.5
     focal_px: float = 915.0
     visible_score: float = 0.9
+    occluded_score: float = 0.3
+    occlusion_full_m: float = 0.30
 
 
 def load_fusion_params(model: cam.CameraModel | None = None, path: str | None = None) -> FusionParams:
@@ -77,6 +80,8 @@ def load_fusion_params(model: cam.CameraModel | None = None, path: str | None = 
             noise_px=model.detector.noise_px,
             focal_px=0.5 * (model.intrinsics.fx_px + model.intrinsics.fy_px),
             visible_score=model.detector.visible_score,
+            occluded_score=model.detector.occluded_score,
+            occlusion_full_m=model.detector.occlusion_full_m,
         )
     except (KeyError, TypeError, ValueError) as e:
         raise FusionError(f"invalid fusion file: missing or malformed entry {e}") from e
@@ -140,14 +145,20 @@ class FusionState:
     notes: list[str] = field(default_factory=list)
 
 
-def expected_sigma_m(depth_m, confidence, params: FusionParams) -> np.ndarray:
+def expected_sigma_m(depth_m, confidence, params: FusionParams, status=None) -> np.ndarray:
     """sigma_i [m] of observations (module docstring, step 2); inf where the confidence is 0."""
     z = np.asarray(depth_m, dtype=float)
     s = np.asarray(confidence, dtype=float)
-    base = np.sqrt((params.noise_c_per_m * z * z) ** 2 + (params.noise_px * z / params.focal_px) ** 2)
-    base = np.sqrt(base**2 + params.floor_m**2)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        out = base * params.visible_score / s
+    base2 = (
+        (params.noise_c_per_m * z * z) ** 2 + (params.noise_px * z / params.focal_px) ** 2 + params.floor_m**2
+    )
+    # an occluded keypoint's depth is the occluder's: its error is the gap g, which the detector's score
+    # tells (camera.py: score falls linearly from visible to occluded score as g goes 0 -> occlusion_full)
+    drop = np.clip((params.visible_score - s) / (params.visible_score - params.occluded_score), 0.0, 1.0)
+    gap = drop * params.occlusion_full_m
+    if status is not None:
+        gap = np.where(np.asarray(status) == cam.STATUS["occluded"], gap, 0.0)
+    out = np.sqrt(base2 + gap**2)
     return np.where((s > 0) & np.isfinite(out), out, np.inf)
 
 
@@ -223,7 +234,7 @@ def _fuse_person(views, grp, pid: int, t_s: float, params: FusionParams, state: 
     depth = np.stack([views[v].depth_m[i] for v, i in grp]).astype(float)
     cams = np.array([views[v].camera for v, _ in grp])
     valid = (conf > 0) & np.isfinite(x).all(axis=2)
-    sigma = np.where(valid, expected_sigma_m(depth, conf, params), np.inf)
+    sigma = np.where(valid, expected_sigma_m(depth, conf, params, status), np.inf)
     k, band = params.sigmas, params.band_m
     tr = state.tracks.get(pid)
     if tr is not None:  # speed test against the person's last fused keypoint

@@ -240,9 +240,7 @@ class SyntheticSource(SkeletonSource):
         self.camera_pipeline = bool(camera_pipeline)
         self.seed = int(seed)
         self.t_base_cam_est = resolve_calibration(
-            calibration if cameras is None or isinstance(calibration, np.ndarray | str | None) else None,
-            self.t_base_cam_true,
-            self.seed,
+            calibration if cameras is None else None, self.t_base_cam_true, self.seed
         )
         # several cameras (cameras.yaml): each calibrated from its own ArUco view unless told otherwise
         self.rig: tuple[CameraSpec, ...] = ()

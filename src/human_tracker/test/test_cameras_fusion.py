@@ -72,7 +72,9 @@ def _body(offset=(0.0, 0.0, 0.0)) -> np.ndarray:
 def test_expected_error_grows_with_depth_and_falls_with_score() -> None:
     s = expected_sigma_m([1.0, 2.0, 4.0], [0.9, 0.9, 0.9], PARAMS)
     assert s[0] < s[1] < s[2] and s[1] == pytest.approx(np.sqrt(0.04**2 + (1.5 * 2 / 915) ** 2 + 0.02**2))
-    assert expected_sigma_m(2.0, 0.45, PARAMS) == pytest.approx(2 * s[1])
+    assert expected_sigma_m(2.0, 0.6, PARAMS, status=0) == pytest.approx(s[1])  # a visible one: its depth
+    occluded = expected_sigma_m(2.0, 0.6, PARAMS, status=cam.STATUS["occluded"])  # gap 0.15 m
+    assert occluded == pytest.approx(np.sqrt(s[1] ** 2 + 0.15**2))
     assert np.isinf(expected_sigma_m(2.0, 0.0, PARAMS))
 
 
