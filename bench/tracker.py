@@ -15,6 +15,10 @@
    (CPU time of this process alongside, since the machine is shared).
 4. **paths**: with the cell's default camera (data/camera.yaml), the median keypoint error and the share
    of frames whose trunk keypoints (neck, both hips) are all usable, on Test A and Test B.
+5. **rig** (issue 24): with 1 and with 2 cameras of data/cameras.yaml (each calibrated from its own ArUco
+   view, fused, bounded), 6 participants x 15 s per test: the p99 error of keypoints with confidence
+   >= 0.5, overall and per distance band of the nearest used camera, the share of frames with an arm or
+   the trunk missing, the keypoint bound's coverage; each camera's calibration error (6 seeds).
 
 Writes build/bench/tracker.json. Run: ``.venv/bin/python bench/tracker.py [--seeds 10]``.
 """
@@ -215,6 +219,86 @@ def bench_paths() -> dict:
     return {"default_camera_paths": out}
 
 
+RIG_DISTANCE_EDGES_M = (0.0, 2.0, 2.5, 3.0, 3.5, 4.0, 5.0, float("inf"))
+ARM_KEYPOINTS = (
+    ("left_shoulder", "left_elbow", "left_wrist"),
+    ("right_shoulder", "right_elbow", "right_wrist"),
+)
+
+
+def _missing_shares(conf: np.ndarray) -> tuple[float, float]:
+    """Share of frames (conf (F, 18) of one person) with an arm missing (a shoulder, elbow or wrist of either
+    side below MIN_CONFIDENCE) and with the trunk missing (no neck nor both shoulders, or a hip)."""
+    k = KEYPOINT_INDEX
+    ok = conf >= MIN_CONFIDENCE
+    arm = np.zeros(conf.shape[0], bool)
+    for side in ARM_KEYPOINTS:
+        arm |= ~ok[:, [k[n] for n in side]].all(axis=1)
+    neck = ok[:, k["neck"]] | (ok[:, k["left_shoulder"]] & ok[:, k["right_shoulder"]])
+    trunk = ~(neck & ok[:, k["left_hip"]] & ok[:, k["right_hip"]])
+    return float(arm.mean()), float(trunk.mean())
+
+
+def bench_rig(participants: int = 6, frames: int = 450) -> dict:
+    """With 1 and with 2 cameras of data/cameras.yaml (calibrated, fused, bounded), per test: the p99 error
+    of keypoints with confidence >= 0.5 (all and per distance band of the nearest used camera), the share of
+    frames with an arm / the trunk missing, the bound's coverage; and each camera's calibration error."""
+    from human_tracker.cameras import calibration_errors, load_rig
+
+    out: dict = {"rig_calibration": {}}
+    for spec in load_rig().cameras:
+        errs = [calibration_errors(spec, seed) for seed in range(participants)]
+        out["rig_calibration"][spec.name] = {
+            "error_mm": float(np.mean([1e3 * e for e, _ in errs])),
+            "error_mm_max": float(max(1e3 * e for e, _ in errs)),
+            "error_deg": float(np.mean([np.rad2deg(r) for _, r in errs])),
+            "error_deg_max": float(max(np.rad2deg(r) for _, r in errs)),
+            "marker_size_m": spec.calibration.marker.size_m,
+            "seeds": participants,
+        }
+    for cameras in (1, 2):
+        per_test = {}
+        for path in ("test_A", "test_B"):
+            err, depth, bound, arm, trunk = [], [], [], [], []
+            for i, p in enumerate(cohort(participants)):
+                a = SyntheticSource(p, path, seed=i, camera_pipeline=True, cameras=cameras).arrays(0, frames)
+                use = a.confidence >= MIN_CONFIDENCE
+                err.append(np.linalg.norm(a.keypoints_m - a.truth_m, axis=-1)[use])
+                depth.append(a.depth_m[use])
+                bound.append(a.uncertainty_m[use])
+                am, tm = _missing_shares(a.confidence[:, 0])
+                arm.append(am)
+                trunk.append(tm)
+            e, d, u = np.concatenate(err), np.concatenate(depth), np.concatenate(bound)
+            bands = {}
+            for lo, hi in zip(RIG_DISTANCE_EDGES_M[:-1], RIG_DISTANCE_EDGES_M[1:], strict=True):
+                m = (d >= lo) & (d < hi)
+                if m.sum() >= 100:
+                    bands[f"{lo:.1f}-{hi:.1f}"] = {
+                        "keypoints": int(m.sum()),
+                        "p99_error_m": float(np.quantile(e[m], 0.99)),
+                        "median_bound_m": float(np.median(u[m])),
+                        "bound_coverage": float(np.mean(e[m] <= u[m])),
+                    }
+            per_test[path] = {
+                "p99_error_m": float(np.quantile(e, 0.99)),
+                "median_error_m": float(np.median(e)),
+                "max_error_m": float(e.max()),
+                "arm_missing_share": float(np.mean(arm)),
+                "trunk_missing_share": float(np.mean(trunk)),
+                "bound_coverage": float(np.mean(e <= u)),
+                "median_bound_m": float(np.median(u)),
+                "bands_by_camera_depth_m": bands,
+            }
+        out[f"rig_{cameras}_cameras"] = per_test
+    out["rig_setup"] = {
+        "participants": participants,
+        "seconds": frames / 30.0,
+        "min_confidence": MIN_CONFIDENCE,
+    }
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=10, help="calibration seeds (camera poses)")
@@ -226,6 +310,7 @@ def main() -> int:
     result.update(bench_keypoints_at_2m(model))
     result.update(bench_speed())
     result.update(bench_paths())
+    result.update(bench_rig())
     result["wall_s"] = time.perf_counter() - t0
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(json.dumps(result, indent=2))
@@ -247,6 +332,14 @@ def main() -> int:
     for path, v in result["default_camera_paths"].items():
         print(f"default camera, {path}: median error {100 * v['median_error_m']:.1f} cm,"
               f" trunk usable in {100 * v['trunk_usable_share']:.0f} % of frames")  # fmt: skip
+    for name, c in result["rig_calibration"].items():
+        print(f"rig camera {name}: calibration {c['error_mm']:.1f} mm (max {c['error_mm_max']:.1f}),"
+              f" {c['error_deg']:.2f} deg (max {c['error_deg_max']:.2f})")  # fmt: skip
+    for n in (1, 2):
+        for path, v in result[f"rig_{n}_cameras"].items():
+            print(f"{n} camera(s), {path}: p99 {v['p99_error_m']:.3f} m, arm missing {100 * v['arm_missing_share']:.1f} %,"
+                  f" trunk missing {100 * v['trunk_missing_share']:.1f} %, bound coverage"
+                  f" {100 * v['bound_coverage']:.2f} %")  # fmt: skip
     print(f"-> {OUT.relative_to(ROOT)} ({result['wall_s']:.0f} s)")
     return 0
 

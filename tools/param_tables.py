@@ -23,6 +23,8 @@ YAML_FILES = (
     ("src/human_tracker/human_tracker/data/paths.yaml", "the floor plan and the paths of Tests A and B"),
     ("src/human_tracker/human_tracker/data/camera.yaml", "the RealSense-like camera"),
     ("src/human_tracker/human_tracker/data/calibration.yaml", "the ArUco calibration"),
+    ("src/human_tracker/human_tracker/data/cameras.yaml", "the cell's cameras (poses, calibration views)"),
+    ("src/human_tracker/human_tracker/data/fusion.yaml", "the fusion of the cameras' skeletons"),
     ("src/fluency_logger/fluency_logger/data/metrics.yaml", "the fluency metrics and the workspace"),
     ("src/human_tracker/human_tracker/data/tracker.yaml", "the tracker node's defaults (without a params file)"),
     ("src/fluency_logger/fluency_logger/data/recorder.yaml", "the recorder node's defaults (without a params file)"),

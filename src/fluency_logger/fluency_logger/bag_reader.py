@@ -343,6 +343,8 @@ def _skeletons_message(msg: dict):
         [tuple(p.get("keypoint_names", ())) for p in people],
         [np.array([[k["x"], k["y"], k["z"]] for k in p.get("keypoints", [])]).reshape(-1, 3) for p in people],
         [np.asarray(p.get("confidence", ()), dtype=np.float32) for p in people],
+        [np.asarray(p.get("position_uncertainty_m", ()), dtype=np.float32) for p in people],
+        [tuple(p.get("cameras", ())) for p in people],
     )
 
 
@@ -350,7 +352,8 @@ def _skeletons_messages(schema, collected: _Collected) -> tuple[list, np.ndarray
     """Every decodable Skeletons message (the fast cursor, else the schema's decoder for that message) and
     the log times [ns]; undecodable ones are skipped and counted in ``collected``."""
     messages, kept = [], []
-    decode = SkeletonsDecoder()
+    text = schema.data.decode("utf-8", "replace") if schema is not None else ""
+    decode = SkeletonsDecoder(with_bounds="position_uncertainty_m" in text or schema is None)
     for i, data in enumerate(collected.payloads):
         try:
             messages.append(decode(data))
@@ -384,25 +387,37 @@ def _human(schema, collected: _Collected) -> HumanTrace | None:
     confidence = np.zeros((n, n_people, n_kp), dtype=np.float32)
     person_id = np.full((n, n_people), -1, dtype=np.int64)
     index = {name: i for i, name in enumerate(names)}
+    bound = np.full((n, n_people, n_kp), np.nan, dtype=np.float32)
+    any_bound = False
     for i, message in enumerate(messages):
-        for p, (pid, pnames, points, conf) in enumerate(
-            zip(message.person_ids, message.names, message.keypoints, message.confidence, strict=True)
+        bounds = message.uncertainty or [np.zeros(0, np.float32)] * len(message.person_ids)
+        for p, (pid, pnames, points, conf, unc) in enumerate(
+            zip(message.person_ids, message.names, message.keypoints, message.confidence, bounds, strict=True)
         ):
             person_id[i, p] = pid
+            any_bound = any_bound or len(unc) > 0
             if pnames == names or not pnames:
                 k = min(len(points), n_kp)
                 keypoints[i, p, :k] = points[:k]
                 confidence[i, p, : min(len(conf), n_kp)] = conf[:n_kp]
+                bound[i, p, : min(len(unc), n_kp)] = unc[:n_kp]
             else:
                 for j, name in enumerate(pnames):
                     if name in index and j < len(points):
                         keypoints[i, p, index[name]] = points[j]
                         confidence[i, p, index[name]] = conf[j] if j < len(conf) else 0.0
+                        bound[i, p, index[name]] = unc[j] if j < len(unc) else np.nan
     stamps = np.array([m.stamp_ns for m in messages], dtype=np.int64)
     t = _stamp_or_log(stamps, log)
     order = np.argsort(t, kind="stable")
     return HumanTrace(
-        t[order], keypoints[order], confidence[order], person_id[order], names, log[order] * 1e-9
+        t[order],
+        keypoints[order],
+        confidence[order],
+        person_id[order],
+        names,
+        log[order] * 1e-9,
+        bound[order] if any_bound else None,
     )
 
 

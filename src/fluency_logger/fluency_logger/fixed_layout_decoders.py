@@ -20,7 +20,7 @@ layout, and the caller then falls back to the generic decoder compiled from the 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -163,20 +163,26 @@ def decode_joint_states(buffer: np.ndarray, starts: np.ndarray, sizes: np.ndarra
 
 @dataclass
 class SkeletonsMessage:
-    """One decoded Skeletons message: stamp and, per person, id, keypoint names, (K, 3) points, (K,) conf."""
+    """One decoded Skeletons message: stamp and, per person, id, keypoint names, (K, 3) points, (K,) conf,
+    and (messages with the per-keypoint bound, issue 24) the bounds (K,) [m] (empty: unknown) and the
+    cameras used."""
 
     stamp_ns: int
     person_ids: list[int]
     names: list[tuple[str, ...]]
     keypoints: list[np.ndarray]
     confidence: list[np.ndarray]
+    uncertainty: list[np.ndarray] = field(default_factory=list)
+    cameras: list[tuple[str, ...]] = field(default_factory=list)
 
 
 class SkeletonsDecoder:
     """Parse serialized ``ssm_interfaces/Skeletons``; the keypoint-name block of the previous person is
-    remembered, so the 18 names are read as strings only when their bytes change."""
+    remembered, so the 18 names are read as strings only when their bytes change. ``with_bounds``: the
+    layout with ``position_uncertainty_m`` and ``cameras`` after ``confidence`` (False: older bags)."""
 
-    def __init__(self) -> None:
+    def __init__(self, with_bounds: bool = True) -> None:
+        self.with_bounds = bool(with_bounds)
         self._names_block = b""
         self._names: tuple[str, ...] = ()
 
@@ -207,6 +213,9 @@ class SkeletonsDecoder:
             n_points = cur.u32()
             out.keypoints.append(cur.f64_array(3 * n_points).reshape(n_points, 3))
             out.confidence.append(cur.f32_sequence())
+            if self.with_bounds:
+                out.uncertainty.append(cur.f32_sequence())
+                out.cameras.append(tuple(cur.strings()))
         if cur.pos > cur.end:
             raise CdrError("Skeletons truncated")
         return out

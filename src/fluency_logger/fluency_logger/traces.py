@@ -96,7 +96,9 @@ class HumanTrace:
     """Tracked skeletons (``ssm_interfaces/Skeletons``, camera rate), in the robot base frame [m].
 
     ``keypoints`` is (n, people, K, 3) and ``confidence`` (n, people, K); slots of absent people hold NaN
-    positions and zero confidence, ``person_id`` is -1 there.
+    positions and zero confidence, ``person_id`` is -1 there. ``position_uncertainty_m`` (n, people, K): the
+    per-keypoint bound of the messages [m], NaN where a message gave none; None when no message of the bag
+    carried one (older bags: the supervisor uses its global Z_d).
     """
 
     t_s: np.ndarray
@@ -105,6 +107,7 @@ class HumanTrace:
     person_id: np.ndarray  # (n, people) int64
     keypoint_names: tuple[str, ...] = ()
     t_log_s: np.ndarray | None = None
+    position_uncertainty_m: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.t_s.shape[0])

@@ -73,3 +73,12 @@ class SkeletonFrame:
                     name = KEYPOINT_STATUS[int(s)]
                     counts[name] = counts.get(name, 0) + 1
         return counts
+
+
+def frame_bounds(people) -> np.ndarray | None:
+    """Per-keypoint bounds (n, 18) [m] of a frame's people, as the supervisor node's conversion of a
+    Skeletons message gives them: None when nobody has any, 0 for a person without (the global xi)."""
+    bounds = [p.position_uncertainty_m for p in people]
+    if all(b is None for b in bounds):
+        return None
+    return np.stack([np.zeros(NUM_KEYPOINTS) if b is None else np.asarray(b, dtype=float) for b in bounds])

@@ -23,7 +23,7 @@ topic with the wrong schema, or a message that does not decode raises ``Recordin
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from mcap.reader import NonSeekingReader
@@ -73,6 +73,10 @@ def skeletons_message(stamp_ns: int, frame_id: str, people) -> dict:
                 "keypoint_names": list(KEYPOINT_NAMES),
                 "keypoints": [_point(k) for k in p.keypoints_m],
                 "confidence": [float(c) for c in p.confidence],
+                "position_uncertainty_m": []
+                if getattr(p, "position_uncertainty_m", None) is None
+                else [float(u) for u in p.position_uncertainty_m],
+                "cameras": list(getattr(p, "cameras", ())),
             }
             for p in people
         ],
@@ -155,7 +159,16 @@ def _person_from_msg(sk, src: str) -> tuple[Person, list[str]]:
             continue
         kp[k] = (p.x, p.y, p.z)
         conf[k] = c
-    return Person.checked(int(sk.person_id), kp, conf), notes
+    person = Person.checked(int(sk.person_id), kp, conf)
+    bounds = list(getattr(sk, "position_uncertainty_m", ()) or ())  # absent in older recordings
+    if len(bounds) == len(names):
+        unc = np.full(NUM_KEYPOINTS, np.nan)
+        for name, u in zip(names, bounds, strict=True):
+            if name in KEYPOINT_INDEX:
+                unc[KEYPOINT_INDEX[name]] = u
+        person = replace(person, position_uncertainty_m=unc)
+    cams = tuple(getattr(sk, "cameras", ()) or ())
+    return (replace(person, cameras=cams) if cams else person), notes
 
 
 def read_skeletons_mcap(path, topic: str = SKELETONS) -> SkeletonRecording:

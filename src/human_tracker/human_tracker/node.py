@@ -68,7 +68,8 @@ parameters (name, type, default, meaning):
 
 
 def skeletons_msg(frame: SkeletonFrame, stamp: Time) -> Skeletons:
-    """Skeletons message of a frame (NaN positions where the confidence is 0)."""
+    """Skeletons message of a frame (NaN positions where the confidence is 0; the bounds and cameras of a
+    fused skeleton, none for a single-camera or recorded source without them)."""
     msg = Skeletons()
     msg.header.stamp = stamp
     msg.header.frame_id = frame.frame_id
@@ -79,6 +80,9 @@ def skeletons_msg(frame: SkeletonFrame, stamp: Time) -> Skeletons:
         sk.keypoint_names = list(KEYPOINT_NAMES)
         sk.keypoints = [Point(x=float(k[0]), y=float(k[1]), z=float(k[2])) for k in p.keypoints_m]
         sk.confidence = [float(c) for c in p.confidence]
+        if p.position_uncertainty_m is not None:  # the per-keypoint bound (several cameras, issue 24)
+            sk.position_uncertainty_m = [float(u) for u in p.position_uncertainty_m]
+        sk.cameras = list(p.cameras)
         msg.skeletons.append(sk)
     return msg
 

@@ -41,6 +41,7 @@ from fluency_logger.metrics import (
     min_clearance_moving_m,
 )
 from fluency_logger.traces import ClearanceTrace, SafetyTrace
+from human_tracker.calibration import pose_error
 from human_tracker.participants import DEFAULT_COHORT_SEED, participant
 from human_tracker.paths import load_floor_plan
 from human_tracker.sources import SyntheticSource
@@ -126,6 +127,10 @@ class RunSpec:
     mode: str = "kinematic"
     camera: bool = False
     camera_seed: int = 0
+    # cameras of human_tracker's data/cameras.yaml (issue 24): 0 = the single camera of camera.yaml at its
+    # true pose without keypoint bounds (the study before issue 24); N >= 1: the first N, each calibrated,
+    # fused, with a per-keypoint bound in every skeleton
+    cameras: int = 0
     max_time_s: float = 300.0
     clearance_period_s: float = 0.01
     order: int = 0  # position of the run in the participant's session (1..5): reporting only
@@ -237,6 +242,7 @@ def make_source(spec: RunSpec) -> SyntheticSource:
             seed=int(spec.camera_seed),
             camera_pipeline=bool(spec.camera),
             floor_plan=floor_plan,
+            cameras=int(spec.cameras) if spec.camera and spec.cameras > 0 else None,
         )
     except ValueError as exc:
         raise RunError(f"{spec.label}: {exc}") from exc
@@ -359,11 +365,22 @@ def run_one(spec: RunSpec, metric_params: MetricParams | None = None) -> RunResu
         completed=bool(status.done),
         error=status.error,
     )
+    if getattr(source, "rig", ()):  # the cameras' calibration errors (issue 24: the study reports them)
+        result.spec["camera_calibration"] = camera_calibration_errors(source)
     if spec.bag_dir:
         from ssm_bringup.run_bag import write_run_bag
 
         result.bag = str(write_run_bag(Path(spec.bag_dir), arrays, loop.published, params, result))
     return result
+
+
+def camera_calibration_errors(source: SyntheticSource) -> dict[str, dict[str, float]]:
+    """Per camera of the source's rig: the error of its calibrated pose against the true one [mm, deg]."""
+    out = {}
+    for cam_spec, t_est in zip(source.rig, source.rig_t_est, strict=True):
+        pos_m, rot_rad = pose_error(t_est, cam_spec.t_base_cam)
+        out[cam_spec.name] = {"position_mm": 1e3 * pos_m, "rotation_deg": float(np.rad2deg(rot_rad))}
+    return out
 
 
 def mean_speed_override(overrides: list[tuple[float, float]], start_s: float, end_s: float) -> float:

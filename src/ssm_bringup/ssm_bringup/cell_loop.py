@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from human_tracker.frames import frame_bounds
 from ssm_supervisor.cycle import CycleInputs, StepOutput, no_people
 from ssm_supervisor.faults import FaultCode
 from ssm_supervisor.reference import ReferenceWindow
@@ -87,8 +88,10 @@ class CellLoop:
             kp = np.stack([p.keypoints_m for p in frame.people])
             conf = np.stack([p.confidence for p in frame.people]).astype(float)
             ids = np.array([p.person_id for p in frame.people], dtype=np.int64)
+            bound = frame_bounds(frame.people)
         else:
             kp, conf, ids = no_people()
+            bound = None
         window = sim.reference_window()
         inputs = CycleInputs(
             t0_s=t0,
@@ -101,6 +104,7 @@ class CellLoop:
             skeleton_stamp_s=None if frame is None else frame.t_s,
             reference=ReferenceWindow(window.times_s, window.q, window.dq, window.ddq),
             path_preview=self._path_preview(),
+            position_uncertainty_m=bound,
         )
         out = self.supervisor.step(inputs, clock=CONSTANT_CLOCK)
         r = out.result

@@ -181,6 +181,10 @@ def _skeletons(put, arrays: RunArrays) -> None:
                     "keypoint_names": names,
                     "keypoints": [{"x": float(x), "y": float(y), "z": float(z)} for x, y, z in kp],
                     "confidence": h.confidence[i, p].astype(float).tolist(),
+                    "position_uncertainty_m": []
+                    if h.position_uncertainty_m is None
+                    else h.position_uncertainty_m[i, p].astype(float).tolist(),
+                    "cameras": [],
                 }
             )
         put(topics.SKELETONS, {"header": _header(h.t_s[i], topics.BASE_FRAME), "skeletons": people}, h.t_s[i])

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fluency_logger.traces import HumanTrace, JointTrace, RunArrays, SafetyTrace, TaskTrace
+from human_tracker.frames import frame_bounds
 from ssm_supervisor.cycle import StepOutput
 from ssm_supervisor.keypoints import KEYPOINT_NAMES, NUM_KEYPOINTS
 
@@ -99,6 +100,7 @@ class Recorder:
     human_kp: list = field(default_factory=list)
     human_conf: list = field(default_factory=list)
     human_ids: list = field(default_factory=list)
+    human_bound: list = field(default_factory=list)  # (people, 18) per frame, or None (no bounds)
     clear_t: list = field(default_factory=list)
     clear_m: list = field(default_factory=list)
     surface_m: list = field(default_factory=list)
@@ -122,10 +124,12 @@ class Recorder:
             self.human_kp.append(np.stack([p.keypoints_m for p in people]))
             self.human_conf.append(np.stack([p.confidence for p in people]).astype(float))
             self.human_ids.append(np.array([p.person_id for p in people], dtype=np.int64))
+            self.human_bound.append(frame_bounds(people))
         else:
             self.human_kp.append(np.full((1, NUM_KEYPOINTS, 3), np.nan))
             self.human_conf.append(np.zeros((1, NUM_KEYPOINTS)))
             self.human_ids.append(np.full(1, -1, dtype=np.int64))
+            self.human_bound.append(None)
 
     def clearances(self, t_s: list[float], clearance_m: np.ndarray, second_m: np.ndarray) -> None:
         """The probe's clearances [m] at the check instants ``t_s`` (the study: six capsules, surface)."""
@@ -150,12 +154,13 @@ class Recorder:
             approach=self.approach,
         )
         task = TaskTrace(**_stacked(self.task), task_name=task_name)
-        human = _human_trace(self.human_t, self.human_kp, self.human_conf, self.human_ids)
+        human = _human_trace(self.human_t, self.human_kp, self.human_conf, self.human_ids, self.human_bound)
         return RunArrays(joints=joints, safety=safety, task=task, human=human, source="batch_run")
 
 
-def _human_trace(t: list, kp: list, conf: list, ids: list) -> HumanTrace:
-    """Frames with possibly different numbers of people, padded to the largest (NaN, confidence 0, id -1)."""
+def _human_trace(t: list, kp: list, conf: list, ids: list, bounds: list | None = None) -> HumanTrace:
+    """Frames with possibly different numbers of people, padded to the largest (NaN, confidence 0, id -1);
+    the per-keypoint bounds when any frame has them (NaN elsewhere)."""
     n = len(t)
     people = max((k.shape[0] for k in kp), default=1)
     keypoints = np.full((n, people, NUM_KEYPOINTS, 3), np.nan)
@@ -163,4 +168,12 @@ def _human_trace(t: list, kp: list, conf: list, ids: list) -> HumanTrace:
     person_id = np.full((n, people), -1, dtype=np.int64)
     for i, (k, c, p) in enumerate(zip(kp, conf, ids, strict=True)):
         keypoints[i, : k.shape[0]], confidence[i, : c.shape[0]], person_id[i, : p.shape[0]] = k, c, p
-    return HumanTrace(np.asarray(t, dtype=float), keypoints, confidence, person_id, tuple(KEYPOINT_NAMES))
+    bound = None
+    if bounds and any(b is not None for b in bounds):
+        bound = np.full((n, people, NUM_KEYPOINTS), np.nan)
+        for i, b in enumerate(bounds):
+            if b is not None:
+                bound[i, : b.shape[0]] = b
+    return HumanTrace(
+        np.asarray(t, dtype=float), keypoints, confidence, person_id, tuple(KEYPOINT_NAMES), None, bound
+    )

@@ -242,6 +242,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="skeletons through the camera model (default: the design's, on); --no-camera: true keypoints",
     )
     p.add_argument(
+        "--cameras",
+        type=int,
+        default=None,
+        help="cameras of human_tracker data/cameras.yaml (default: the design's, 2); 1: the paper's one "
+        "camera, calibrated, with keypoint bounds; 0: the one camera at its true pose with the global Z_d",
+    )
+    p.add_argument(
         "--check",
         choices=("safe", "paper"),
         default="safe",
@@ -278,6 +285,7 @@ def options_from_args(args: argparse.Namespace, design: StudyDesign) -> PlanOpti
         + parse_overrides(args.overrides),
         mode=args.mode,
         camera=args.camera,
+        cameras=args.cameras,
         max_time_s=args.max_time,
         bag_root=str(Path(args.out) / "bags") if args.bags else None,
     )
@@ -371,6 +379,7 @@ def _design_dict(design: StudyDesign, options: PlanOptions, tests: dict) -> dict
                 for k, v in (
                     ("mode", options.mode),
                     ("camera", options.camera),
+                    ("cameras", options.cameras),
                     ("max_time_s", options.max_time_s),
                 )
                 if v is not None

@@ -111,6 +111,7 @@ class PlanOptions:
     overrides: tuple[tuple[str, object], ...] = ()
     mode: str | None = None
     camera: bool | None = None
+    cameras: int | None = None  # None: the design's run.cameras
     max_time_s: float | None = None
     bag_root: str | None = None  # write one bag per run below this folder
 
@@ -151,10 +152,12 @@ def plan_runs(design: StudyDesign, options: PlanOptions) -> list[RunSpec]:
         )
     run = design.run
     camera = bool(run.get("camera", False) if options.camera is None else options.camera)
-    # camera runs: xi includes the sensor's position uncertainty Z_d (an explicit --set zones.xi_m wins)
+    cameras = int(run.get("cameras", 0) if options.cameras is None else options.cameras)
+    # camera runs: xi includes the sensor's position uncertainty Z_d (an explicit --set zones.xi_m wins),
+    # unless the skeletons carry per-keypoint bounds (cameras >= 1): the capsules grow by those instead
     sensing = (
         (("zones.xi_m", float(run["camera_position_uncertainty_m"])),)
-        if camera and "camera_position_uncertainty_m" in run
+        if camera and cameras == 0 and "camera_position_uncertainty_m" in run
         else ()
     )
     base = RunSpec(
@@ -166,6 +169,7 @@ def plan_runs(design: StudyDesign, options: PlanOptions) -> list[RunSpec]:
         overrides=sensing + tuple(options.overrides),
         mode=str(options.mode or run.get("mode", "kinematic")),
         camera=camera,
+        cameras=cameras,
         max_time_s=float(options.max_time_s or run.get("max_time_s", 300.0)),
         clearance_period_s=float(run.get("clearance_period_s", 0.01)),
     )

@@ -45,6 +45,12 @@ than its sanity limit (a tracking error); a hand is dropped with its forearm. A 
 (unsafe: the supervisor treats it as a fault) when the trunk is dropped (if ``require_trunk``) or fewer than
 ``min_valid_capsules`` of the six body capsules remain. With per-person tracking (``person_tracking``) a
 dropped part is held from where it was last seen instead, so no part silently leaves the check.
+
+Per-keypoint bounds (``Skeleton.position_uncertainty_m``, issue 24): when the tracker gives each keypoint a
+bound u_k on its position error, each capsule's radius grows by max(u_a, u_b) of its end points a, b (an
+end point's bound is the largest bound of the keypoints it is the mean of; a hand takes its forearm's);
+a NaN or negative bound makes its keypoint missing. Without bounds (older trackers and bags) nothing grows,
+and the global xi = C + Z_d + Z_r of the zones covers the sensing error, as in the paper.
 """
 
 from __future__ import annotations
@@ -327,9 +333,13 @@ def _as_batch(keypoints_m, confidence, person_ids) -> tuple[np.ndarray, np.ndarr
     return kp, conf, ids.astype(np.int64)
 
 
-def _end_points(kp: np.ndarray, ok: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _end_points(
+    kp: np.ndarray, ok: np.ndarray, bound_m: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """Capsule end points (n, 6, 2, 3) and their validity (n, 6, 2): for each end point, the mean of the first
-    group (in order of preference) whose keypoints are all valid. A few matrix products, no loop."""
+    group (in order of preference) whose keypoints are all valid. A few matrix products, no loop. With
+    per-keypoint bounds (n, 18), also each end point's bound (n, 6, 2): the largest of its group's members
+    (the error of a mean is at most the largest error of its terms)."""
     n = kp.shape[0]
     complete = (ok.astype(float) @ _GROUP_MEMBERS.T) == _GROUP_SIZES  # (n, g + 1)
     candidates = complete[:, _ENDPOINT_TABLE]  # (n, 12, gmax)
@@ -339,7 +349,12 @@ def _end_points(kp: np.ndarray, ok: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     kp0 = np.where(ok[:, :, None], kp, 0.0)  # missing keypoints have weight 0 in every valid group
     ends = np.einsum("nek,nkd->ned", _GROUP_WEIGHTS[chosen], kp0)
     ends[~ends_ok] = np.nan
-    return ends.reshape(n, 6, 2, 3), ends_ok.reshape(n, 6, 2)
+    ends_u = None
+    if bound_m is not None:
+        members = _GROUP_MEMBERS[chosen] > 0  # (n, 12, 18)
+        u = np.where(ok, np.nan_to_num(bound_m, nan=0.0), 0.0)
+        ends_u = np.where(members, u[:, None, :], 0.0).max(axis=2).reshape(n, 6, 2)
+    return ends.reshape(n, 6, 2, 3), ends_ok.reshape(n, 6, 2), ends_u
 
 
 def _missing_reason(capsule: int, end_ok: np.ndarray, kp_ok: np.ndarray, conf: np.ndarray) -> str:
@@ -374,6 +389,7 @@ class BodyParts:
     person_ids: np.ndarray
     dropped: tuple[DroppedCapsule, ...]
     unknown: tuple[tuple[int, str], ...]
+    inflation_m: np.ndarray | None = None  # (n, P) radius added to each capsule (keypoint bounds), None: 0
 
 
 def body_parts(
@@ -381,19 +397,25 @@ def body_parts(
     confidence: np.ndarray,
     params: CapsuleParams,
     person_ids: np.ndarray | Sequence[int] | None = None,
+    position_uncertainty_m: np.ndarray | None = None,
 ) -> BodyParts:
     """All capsules of n skeletons at once with their validity (see the module docstring for the rules).
 
     ``keypoints_m`` (n, 18, 3) or (18, 3) [m] in the robot base frame, ``confidence`` (n, 18) or (18,),
     ``person_ids`` (n,) (default 0..n-1). Raises SkeletonError on malformed arrays; missing or non-finite
-    keypoints are not errors, they drop capsules.
+    keypoints are not errors, they drop capsules. ``position_uncertainty_m`` (n, 18) [m]: each keypoint's
+    position bound (``keypoint_bounds``); a NaN or negative bound makes that keypoint missing, and each
+    capsule's radius grows by the largest bound of its two end points (``BodyParts.inflation_m``).
     """
     kp, conf, ids = _as_batch(keypoints_m, confidence, person_ids)
     if kp.shape[0] == 0:
         return BodyParts(np.zeros((0, params.count, 2, 3)), np.zeros((0, params.count), bool), ids, (), ())
+    bound = checked_bounds(position_uncertainty_m, kp.shape[0])
     with np.errstate(invalid="ignore"):
         kp_ok = np.isfinite(conf) & (conf >= params.min_confidence) & np.isfinite(kp).all(axis=2)
-    ends, ends_ok = _end_points(kp, kp_ok)
+        if bound is not None:
+            kp_ok &= np.isfinite(bound) & (bound >= 0.0)
+    ends, ends_ok, ends_u = _end_points(kp, kp_ok, bound)
     seg_ok = ends_ok.all(axis=2)
     length = np.linalg.norm(ends[:, :, 1] - ends[:, :, 0], axis=2)
     too_long = seg_ok & ~(length <= params.max_lengths_m())
@@ -407,9 +429,27 @@ def body_parts(
             reason = _missing_reason(int(c), ends_ok[p, c], kp_ok[p], conf[p])
         dropped.append(DroppedCapsule(int(ids[p]), HUMAN_CAPSULE_NAMES[c], reason))
     unknown = _unknown_people(valid, ids, params)
+    inflation = None if ends_u is None else ends_u.max(axis=2)  # (n, 6)
     if params.hands:
         ends, valid = _with_hands(ends, valid, params)
-    return BodyParts(ends, valid, ids, tuple(dropped), unknown)
+        if inflation is not None:  # a hand: its forearm's bound (it extends the forearm's line)
+            inflation = np.concatenate([inflation, inflation[:, [4, 5]]], axis=1)
+    return BodyParts(ends, valid, ids, tuple(dropped), unknown, inflation)
+
+
+def checked_bounds(position_uncertainty_m, n: int) -> np.ndarray | None:
+    """Per-keypoint bounds as an (n, 18) float array (None: none given); SkeletonError on a wrong shape."""
+    if position_uncertainty_m is None:
+        return None
+    try:
+        u = np.asarray(position_uncertainty_m, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise SkeletonError(f"keypoint bounds are not numeric: {exc}") from exc
+    if u.ndim == 1:
+        u = u[None]
+    if u.shape != (n, NUM_KEYPOINTS):
+        raise SkeletonError(f"keypoint bounds must have shape ({n}, {NUM_KEYPOINTS}), got {u.shape}")
+    return u
 
 
 def human_capsules(
@@ -417,9 +457,12 @@ def human_capsules(
     confidence: np.ndarray,
     params: CapsuleParams,
     person_ids: np.ndarray | Sequence[int] | None = None,
+    position_uncertainty_m: np.ndarray | None = None,
 ) -> HumanCapsules:
     """The valid capsules of n skeletons at once (``body_parts``, flattened to the valid ones)."""
-    return valid_capsules(body_parts(keypoints_m, confidence, params, person_ids), params)
+    return valid_capsules(
+        body_parts(keypoints_m, confidence, params, person_ids, position_uncertainty_m), params
+    )
 
 
 def valid_capsules(parts: BodyParts, params: CapsuleParams) -> HumanCapsules:
@@ -427,7 +470,7 @@ def valid_capsules(parts: BodyParts, params: CapsuleParams) -> HumanCapsules:
     pi, ci = np.nonzero(parts.valid)
     return HumanCapsules(
         segments_m=parts.segments_m[pi, ci],
-        radii_m=params.radii_m()[ci],
+        radii_m=params.radii_m()[ci] + (0.0 if parts.inflation_m is None else parts.inflation_m[pi, ci]),
         names=tuple(HUMAN_CAPSULE_NAMES[c] for c in ci),
         person_ids=parts.person_ids[pi],
         dropped=parts.dropped,

@@ -98,6 +98,9 @@ class CycleInputs:
     # Approach 4: no path_preview because it is missing, stale or invalid (not because the task is not
     # running): the robot may be running at the last override, so a passing check holds it (speed_scaling.py)
     path_preview_missing: bool = False
+    # per-keypoint position bounds (n, 18) [m] of the skeletons (Skeleton.position_uncertainty_m; None: none,
+    # older trackers and bags): capsules grow by them, NaN/negative = missing keypoint (capsules.body_parts)
+    position_uncertainty_m: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -358,7 +361,9 @@ class _Cycle:
             if np.size(inp.keypoints_m) == 0 and np.size(inp.person_ids) == 0:
                 parts = body_parts(np.zeros((0, NUM_KEYPOINTS, 3)), np.zeros((0, NUM_KEYPOINTS)), capsules)
             else:
-                parts = body_parts(inp.keypoints_m, inp.confidence, capsules, inp.person_ids)
+                parts = body_parts(
+                    inp.keypoints_m, inp.confidence, capsules, inp.person_ids, inp.position_uncertainty_m
+                )
         except (TypeError, ValueError) as exc:
             self._fault(FaultCode.SKELETON_MALFORMED, f"malformed skeleton: {exc}")
             return empty_human_capsules(), age

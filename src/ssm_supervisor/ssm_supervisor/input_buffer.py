@@ -78,6 +78,7 @@ class SkeletonSample:
     confidence: np.ndarray = field(default_factory=lambda: no_people()[1])
     person_ids: np.ndarray = field(default_factory=lambda: no_people()[2])
     error: str = ""
+    position_uncertainty_m: np.ndarray | None = None  # (n, 18) [m] per-keypoint bounds (None: none given)
 
 
 @dataclass(frozen=True)
@@ -191,6 +192,7 @@ class InputBuffer:
             joint_state_error="" if js is None else js.error,
             path_preview=path_preview,
             path_preview_missing=bool(preview and path_preview is None and self.preview_problem),
+            position_uncertainty_m=None if sk is None else sk.position_uncertainty_m,
         )
 
 

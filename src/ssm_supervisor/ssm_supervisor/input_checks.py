@@ -7,7 +7,7 @@ otherwise cost the executor (and so the cycle) hundreds of milliseconds to deser
 check walks only the sequence lengths of the CDR layout (strings and arrays are skipped by their length, not
 read; none may be longer than ``MAX_STRING_BYTES``) and stops at the first length over its limit, so its
 cost, and the size of a message that passes, are bounded by the limits, not by the message: at most
-``max_skeleton_people`` x (``max_skeleton_keypoints`` + 6) length words for a Skeletons message.
+``max_skeleton_people`` x (``max_skeleton_keypoints`` x 2 + 8) length words for a Skeletons message.
 
 Every check returns a reason ("" when the message passes) that the node installs as the input's error;
 the cycle then faults with it (``malformed skeleton: 500 people in one message (limit 16)``). The limits
@@ -121,6 +121,9 @@ def skeletons_error(data: bytes, limits: InputLimits) -> str:
                 limits.max_skeleton_keypoints, f"keypoints of person {person}", 24
             )  # Point: 3 float64
             cur.skip_sequence(limits.max_skeleton_keypoints, f"confidences of person {person}", 4)
+            cur.skip_sequence(limits.max_skeleton_keypoints, f"keypoint bounds of person {person}", 4)
+            for _ in range(cur.count(limits.max_skeleton_keypoints, f"camera names of person {person}")):
+                cur.skip_string()
 
     return _checked(walk)
 

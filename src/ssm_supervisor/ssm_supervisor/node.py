@@ -71,6 +71,7 @@ from ssm_supervisor.input_buffer import (
     usable_sample,  # noqa: F401  (re-exported: tests/test_supervisor_node.py)
 )
 from ssm_supervisor.input_checks import InputLimits
+from ssm_supervisor.keypoints import NUM_KEYPOINTS
 from ssm_supervisor.params import (
     NODE_NAME,
     ParameterError,
@@ -147,18 +148,30 @@ def joint_state_arrays(msg: JointState) -> tuple[np.ndarray, np.ndarray]:
     return q, dq
 
 
-def skeleton_arrays(msg: Skeletons) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(keypoints (n, 18, 3), confidence (n, 18), person ids (n,)) from a Skeletons message."""
+def skeleton_arrays(msg: Skeletons) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+    """(keypoints (n, 18, 3), confidence (n, 18), person ids (n,), bounds (n, 18) or None) from a Skeletons
+    message. Bounds (``position_uncertainty_m``): None when no person carries them (older trackers); a
+    person without them gets 0 (its capsules do not grow: the global xi covers it)."""
     if not msg.skeletons:
-        return no_people()
-    kps, confs, ids = [], [], []
+        return (*no_people(), None)
+    kps, confs, ids, bounds = [], [], [], []
     for sk in msg.skeletons:
+        names = list(sk.keypoint_names)
         points = np.array([(p.x, p.y, p.z) for p in sk.keypoints], dtype=float).reshape(-1, 3)
-        kp, conf = reorder_keypoints(list(sk.keypoint_names), points, np.asarray(sk.confidence, dtype=float))
+        kp, conf = reorder_keypoints(names, points, np.asarray(sk.confidence, dtype=float))
+        u = np.asarray(getattr(sk, "position_uncertainty_m", ()), dtype=float)
+        if u.size:
+            u, _ = reorder_keypoints(names, np.repeat(u[:, None], 3, axis=1), np.ones(u.size))
+            bounds.append(u[:, 0])  # absent names: NaN (missing keypoint)
+        else:
+            bounds.append(None)
         kps.append(kp)
         confs.append(conf)
         ids.append(int(sk.person_id))
-    return np.stack(kps), np.stack(confs), np.asarray(ids, dtype=np.int64)
+    bound = None
+    if any(b is not None for b in bounds):
+        bound = np.stack([np.zeros(NUM_KEYPOINTS) if b is None else b for b in bounds])
+    return np.stack(kps), np.stack(confs), np.asarray(ids, dtype=np.int64), bound
 
 
 def reference_window(msg: JointTrajectory) -> ReferenceWindow:
@@ -404,7 +417,8 @@ class SupervisorNode(Node):
             wrong_frame = input_checks.frame_error(msg.header.frame_id)
             if wrong_frame:  # keypoints in another frame: not compared with the robot (cycle: a fault)
                 raise ValueError(wrong_frame)
-            return SkeletonSample(stamp, *skeleton_arrays(msg))
+            kp, conf, ids, bound = skeleton_arrays(msg)
+            return SkeletonSample(stamp, kp, conf, ids, position_uncertainty_m=bound)
         except (SkeletonError, ValueError, TypeError) as exc:
             return SkeletonSample(stamp, error=str(exc))
 

@@ -30,6 +30,9 @@ part where it was last seen:
   it is unknown: a fault.
 - **Frames out of order** (stamped before the last one used) are ignored, with a note.
 
+Keypoint bounds (``BodyParts.inflation_m``): a held part keeps the bound it was seen with, and a reach
+envelope grows by its anchor's bound.
+
 ``tracking.hold_time_s`` = 0.5 s: the authors' code held a missing keypoint for 0.5 s (issue 13).
 """
 
@@ -66,6 +69,7 @@ class Track:
     person_id: int  # id in the latest message (for display)
     segments_m: np.ndarray
     seen_s: np.ndarray
+    inflation_m: np.ndarray | None = None  # (P,) each part's keypoint bound when last seen (None: 0)
 
 
 @dataclass(frozen=True)
@@ -76,6 +80,7 @@ class Ghost:
     person_id: int
     segment_m: np.ndarray  # (2, 3)
     seen_s: float
+    inflation_m: float = 0.0  # its keypoint bound when last seen
 
 
 @dataclass(frozen=True)
@@ -150,7 +155,8 @@ def _associate(prev, parts: BodyParts, stamp: float, tracking, speed, notes) -> 
             continue
         seen = np.where(parts.valid[i], stamp, -np.inf)
         segs = np.where(parts.valid[i][:, None, None], parts.segments_m[i], np.nan)
-        tracks.append(Track(next_id, int(parts.person_ids[i]), segs, seen))
+        infl = None if parts.inflation_m is None else np.where(parts.valid[i], parts.inflation_m[i], 0.0)
+        tracks.append(Track(next_id, int(parts.person_ids[i]), segs, seen, infl))
         next_id += 1
     return PeopleTracks(tuple(tracks), tuple(ghosts), stamp, next_id)
 
@@ -174,19 +180,27 @@ def _gated_pairs(tracks, parts: BodyParts, stamp: float, noise_m: float, speed) 
 def _continue(tr: Track, parts: BodyParts, i: int, stamp, tracking, speed, ghosts: list, notes) -> Track:
     """Track ``tr`` updated with observed person ``i``; parts that jumped leave a ghost at their old place."""
     segs, seen = tr.segments_m.copy(), tr.seen_s.copy()
+    infl = _inflation(tr)
     for p in np.flatnonzero(parts.valid[i]):
         new = parts.segments_m[i, p]
         if np.isfinite(seen[p]):
             moved = float(np.linalg.norm(new - segs[p], axis=1).max())
             allowed = speed[p] * (stamp - seen[p]) + tracking.association_noise_m
             if moved > allowed:
-                ghosts.append(Ghost(int(p), tr.person_id, segs[p].copy(), float(seen[p])))
+                ghosts.append(Ghost(int(p), tr.person_id, segs[p].copy(), float(seen[p]), float(infl[p])))
                 notes.append(
                     f"person {tr.person_id}: {HUMAN_CAPSULE_NAMES[p]} jumped {moved:.2f} m in "
                     f"{(stamp - seen[p]) * 1e3:.0f} ms (at most {allowed:.2f} m): its old place is held"
                 )
         segs[p], seen[p] = new, stamp
-    return Track(tr.track_id, int(parts.person_ids[i]), segs, seen)
+        if parts.inflation_m is not None:
+            infl[p] = parts.inflation_m[i, p]
+    return Track(tr.track_id, int(parts.person_ids[i]), segs, seen, infl)
+
+
+def _inflation(tr: Track) -> np.ndarray:
+    """The track's per-part keypoint bounds (P,) [m] (a copy; zeros when it has none)."""
+    return np.zeros(tr.seen_s.shape[0]) if tr.inflation_m is None else tr.inflation_m.copy()
 
 
 def _expire(state: PeopleTracks, t0: float, hold_s: float, notes) -> PeopleTracks:
@@ -226,7 +240,7 @@ def _emit(state: PeopleTracks, parts: BodyParts, t0, capsules: CapsuleParams, tr
                 unbounded.append(HUMAN_CAPSULE_NAMES[p])
                 continue
             r, stamp, part, end = min(options, key=lambda o: o[0] + speed[p] * (t0 - o[1]))
-            bounded += int(stamp < state.frame_stamp_s or r != radii[p])
+            bounded += int(stamp < state.frame_stamp_s or end is not None)
             segs.append(tr.segments_m[p] if end is None else tr.segments_m[part, end][None].repeat(2, axis=0))
             rad.append(r)
             seen.append(stamp)
@@ -238,7 +252,7 @@ def _emit(state: PeopleTracks, parts: BodyParts, t0, capsules: CapsuleParams, tr
             unknown.append((tr.person_id, reason))
     for g in state.ghosts:
         segs.append(g.segment_m)
-        rad.append(radii[g.part])
+        rad.append(radii[g.part] + g.inflation_m)
         names.append(HUMAN_CAPSULE_NAMES[g.part])
         ids.append(g.person_id)
         seen.append(g.seen_s)
@@ -279,15 +293,20 @@ def _bounds(tr: Track, p: int, age: np.ndarray, lengths: _Lengths, hold: float) 
     ``segments_m[part, end]`` as a zero-length segment; module docstring). Only the bound ``_emit`` keeps is
     built into a segment."""
     r_p = lengths.radii[p]
+    infl = _inflation(tr)  # keypoint bounds: a part's own for its segment, an anchor's for its envelope
     out = []
     if age[p] <= hold:
-        out.append((r_p, float(tr.seen_s[p]), p, None))
+        out.append((r_p + infl[p], float(tr.seen_s[p]), p, None))
     anchors = [
-        (part, end, lengths.reach[p] + (lengths.neck_offset[part] if shifted else 0.0))
+        (part, end, lengths.reach[p] + infl[part] + (lengths.neck_offset[part] if shifted else 0.0))
         for part, end, shifted in NECK_ANCHORS
         if part != p and part < age.shape[0]
     ]
-    anchors += [(part, end, lengths.elbow_reach[p]) for part, end in ELBOW_ANCHORS.get(p, ()) if part != p]
+    anchors += [
+        (part, end, lengths.elbow_reach[p] + infl[part])
+        for part, end in ELBOW_ANCHORS.get(p, ())
+        if part != p
+    ]
     for part, end, reach in anchors:
         if age[part] <= hold:
             out.append((reach + r_p, float(tr.seen_s[part]), part, end))

@@ -2,7 +2,7 @@
 # aligned depth, noise, detector, back-projection) and its own pose and ArUco calibration view.
 # count: how many of the list are used by default (the first `count`): 1 = the paper's one camera
 # (section 3.2), 2 = the paper's camera and a near camera on the other side of the table (issue 24).
-count: 2
+count: 2                     # cameras used by default: the first 2 of the list (1 = the paper's setup)
 cameras:
   # The paper's camera (camera.yaml's pose): on a stand 2.25 m above the floor, 2.5 m right of and 4.0 m in
   # front of the robot base; sees the whole of Tests A and B (walker 2.3-5.4 m away).

@@ -5,10 +5,10 @@ association:
   # two noisy views of one person pair up, two people 0.6 m apart do not.
   gate_m: 0.60
 expected_error:
-  # Expected error of one observation (1 SD per axis, m): sigma^2 = (c z^2)^2 + (s_px z / f)^2 + s0^2,
-  # divided by (score / visible_score)^2: c from camera.yaml's depth model (2 % RMS at 2 m), s_px its 2D
-  # detector noise (1.5 px), s0 the floor of the pipeline at any distance (body model vs nominal surface
-  # depth, calibration): 1.3 cm residual + 1.5 cm calibration at 2 m (README "Measured").
+  # Expected error of one observation (m): sigma^2 = (c z^2)^2 + (s_px z / f)^2 + s0^2 + g^2: c from
+  # camera.yaml's depth model (2 % RMS at 2 m), s_px its 2D detector noise (1.5 px), g the occlusion gap its
+  # detector score tells (occluded keypoints only), s0 the floor of the pipeline at any distance (body model
+  # vs nominal surface depth, calibration): 1.3 cm residual + 1.5 cm calibration at 2 m (README "Measured").
   floor_m: 0.02
 consistency:
   # Two observations of a keypoint agree when they are within k sqrt(s_a^2 + s_b^2) + band of each other

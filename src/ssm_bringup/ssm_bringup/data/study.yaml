@@ -37,3 +37,8 @@ run:
   # Z_d of ISO/TS 15066 (position uncertainty of the sensor, part of xi = C + Z_d + Z_r) for camera runs:
   # the p99 keypoint error of the camera pipeline at Test A distances, 0.28 m (measured, ssm_bringup README)
   camera_position_uncertainty_m: 0.28
+  # Cameras of human_tracker's data/cameras.yaml (issue 24): 2 = the paper's camera and the near camera,
+  # each calibrated from its own ArUco view, fused, each keypoint with its measured p99 bound (the capsules
+  # grow by it; Z_d above is then not added to xi); 1 = the paper's one camera, the same way; 0 = the one
+  # camera at its true pose with the global Z_d (the study before issue 24).
+  cameras: 2
