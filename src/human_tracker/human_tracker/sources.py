@@ -188,10 +188,12 @@ def rig_keypoints(
     t_s: np.ndarray,
     params: FusionParams,
     bounds: KeypointBounds | None = None,
+    stop_s: Sequence[float] | None = None,
 ) -> FusedArrays:
     """``camera_keypoints`` through every camera of the rig (each its true pose in the scene, its own
     calibration and noise seed), then fused frame by frame (``fusion.fuse_frame``; one fusion state over
-    the block) and bounded (``keypoint_bound``)."""
+    the block) and bounded (``keypoint_bound``). ``stop_s`` (one per camera, < 0: never): camera c delivers
+    no frame at or after stop_s[c] (fault injection: a camera whose frames stop)."""
     per = [
         camera_keypoints(
             truth_m,
@@ -204,6 +206,12 @@ def rig_keypoints(
         )
         for c, (spec, t_est) in enumerate(zip(specs, t_ests, strict=True))
     ]
+    for c, stop in enumerate(stop_s or ()):
+        if stop >= 0:
+            gone = np.asarray(t_s) >= stop  # no frame from that camera: no observation at all
+            kp, conf, status, depth = per[c]
+            conf = np.where(gone[:, None, None], 0.0, conf).astype(conf.dtype)
+            per[c] = (np.where(gone[:, None, None, None], np.nan, kp), conf, status, depth)
     return fuse_arrays(per, t_s, params, bounds)
 
 
@@ -225,6 +233,7 @@ class SyntheticSource(SkeletonSource):
         floor_plan: FloorPlan | None = None,
         chunk_frames: int = 60,
         cameras: int | Sequence[CameraSpec] | None = None,
+        camera_stop_s: Sequence[float] | None = None,
     ):
         people = [participants] if isinstance(participants, Participant) else list(participants)
         if not people:
@@ -255,6 +264,9 @@ class SyntheticSource(SkeletonSource):
             self.t_base_cam_est = self.rig_t_est[0]
             self._fusion = load_fusion_params(self.camera)
             self._bounds = load_keypoint_bounds()
+        self.camera_stop_s = tuple(float(s) for s in (camera_stop_s or ()))
+        if len(self.camera_stop_s) > len(self.rig):
+            raise SourceError(f"camera_stop_s: {len(self.camera_stop_s)} values for {len(self.rig)} cameras")
         self.frame_period_s = 1.0 / self.camera.fps
         self.walkers = [Walker(p, self.path, self.floor_plan.floor_z_m) for p in people]
         self.participants = tuple(people)
@@ -317,6 +329,7 @@ class SyntheticSource(SkeletonSource):
                 t,
                 self._fusion,
                 self._bounds,
+                self.camera_stop_s,
             )
             return FrameArrays(
                 idx,
@@ -363,7 +376,12 @@ class SyntheticSource(SkeletonSource):
             )
             for p in range(a.keypoints_m.shape[1])
         )
-        return SkeletonFrame(int(index), float(a.t_s[i]), people, BASE_FRAME)
+        stopped = tuple(
+            f"camera {spec.name}: no frames since {stop:.2f} s (the other cameras go on)"
+            for spec, stop in zip(self.rig, self.camera_stop_s, strict=False)
+            if 0 <= stop <= a.t_s[i]
+        )
+        return SkeletonFrame(int(index), float(a.t_s[i]), people, BASE_FRAME, stopped)
 
     def ground_truth(self, index: int) -> np.ndarray:
         """True joint centres (P, 18, 3) of frame ``index``."""

@@ -39,6 +39,11 @@ class TrackerParams:
         "synthetic: true = through the camera model (2D detection, depth, back-projection)"
     )
     camera_file: str = param("camera model and true pose YAML ('' = the package's data/camera.yaml)")
+    cameras: int = param(
+        "synthetic camera pipeline: 0 = the one camera of camera_file (the paper's); N >= 1 = the first N"
+        " cameras of data/cameras.yaml, each calibrated, fused, with per-keypoint bounds (calibration_file:"
+        " '' = each camera's simulated ArUco calibration, 'truth', or one YAML per camera, comma-separated)"
+    )
     calibration_file: str = param(
         "camera-to-base calibration YAML (human-tracker-calibrate); synthetic: '' = true pose, 'synthetic' ="
         " simulated ArUco calibration; required for recorded_depth"
@@ -80,6 +85,8 @@ def check_params(p: TrackerParams) -> TrackerParams:
         raise TrackerParameterError("stop_publishing_after_s must be finite (< 0 disables it)")
     if p.source in ("recorded_skeleton", "recorded_depth") and not p.file:
         raise TrackerParameterError(f"source {p.source} needs the parameter 'file'")
+    if p.cameras < 0:
+        raise TrackerParameterError(f"cameras must be >= 0, got {p.cameras}")
     if p.source == "recorded_depth" and p.calibration_file in ("", "synthetic"):
         raise TrackerParameterError("source recorded_depth needs 'calibration_file' (a calibration YAML)")
     return p
@@ -89,6 +96,17 @@ def build_source(p: TrackerParams) -> SkeletonSource:
     """The source the parameters describe; raises ValueError subclasses with a clear message."""
     check_params(p)
     try:
+        if p.source == "synthetic" and p.cameras > 0:
+            files = [f.strip() for f in p.calibration_file.split(",")] if "," in p.calibration_file else None
+            return make_source(
+                "synthetic",
+                participants=participant(p.participant, p.cohort_seed),
+                path=p.path,
+                seed=p.seed,
+                camera_pipeline=p.camera_pipeline,
+                cameras=p.cameras,
+                calibration=files if files is not None else (p.calibration_file or None),
+            )
         if p.source == "synthetic":
             camera, pose = cam.load_camera(p.camera_file or None)
             return make_source(

@@ -155,3 +155,23 @@ def test_two_camera_source_sees_more_and_says_which_cameras() -> None:
     f = two.frame(3)
     assert set(f.people[0].cameras) <= {"front_right", "left"} and f.people[0].cameras
     assert a2.camera_used.shape == (120, 1, 2)
+
+
+def test_a_camera_that_stops_in_the_source_leaves_the_other_with_a_reason() -> None:
+    src = SyntheticSource(participant(0), "test_A", camera_pipeline=True, cameras=2, camera_stop_s=(1.0,))
+    before, after = src.frame(15), src.frame(45)
+    assert set(before.people[0].cameras) == {"front_right", "left"}
+    assert after.people[0].cameras == ("left",)
+    assert any("front_right: no frames since 1.00 s" in d for d in after.diagnostics)
+    assert (after.people[0].confidence > 0).sum() >= 10
+
+
+def test_tracker_parameters_build_the_rig_and_name_a_bad_calibration(tmp_path) -> None:
+    from human_tracker.tracker_params import build_source, default_params
+
+    src = build_source(default_params(camera_pipeline=True, cameras=2))
+    assert [c.name for c in src.rig] == ["front_right", "left"]
+    bad = tmp_path / "left.yaml"
+    bad.write_text("not: a calibration\n")
+    with pytest.raises(SourceError, match="camera left"):
+        build_source(default_params(camera_pipeline=True, cameras=2, calibration_file=f"truth,{bad}"))

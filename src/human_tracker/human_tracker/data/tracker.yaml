@@ -9,6 +9,7 @@ tracker:
     seed: 0                      # camera noise seed
     camera_pipeline: false       # true keypoints; true: through the camera model (2D detection, depth, back-projection)
     camera_file: ""              # "" = the package's data/camera.yaml
+    cameras: 0                   # 0: the one camera of camera_file (the paper's); 2: both cameras of data/cameras.yaml, fused, with keypoint bounds (issue 24)
     calibration_file: ""         # synthetic: "" = the camera's true pose; required for recorded_depth
     file: ""                     # recorded sources only
     loop: true                   # a recording starts again at its end
