@@ -33,9 +33,10 @@ import numpy as np
 from fluency_logger.metrics import true_runs
 from human_tracker import camera as cam
 from human_tracker.body import load_body_constants, surface_to_joint_m
+from human_tracker.cameras import load_rig, resolve_rig_calibration
 from human_tracker.frames import Person, SkeletonFrame
 from human_tracker.paths import load_floor_plan
-from human_tracker.sources import camera_keypoints, resolve_calibration
+from human_tracker.sources import camera_keypoints, resolve_calibration, rig_keypoints
 from panda_sim_bridge.executor import ExecutorConfig
 from panda_sim_bridge.segments import MODES
 from panda_sim_bridge.sim_step import RobotSim
@@ -92,13 +93,14 @@ class ScriptedSource:
         self.t_s = t
         parts = cfg["families"]["occlusion"]["parts"]
         truth = [p.keypoints(t, cfg) for p in sc.people]
+        bounds = [None] * len(truth)
         if sc.camera:
-            seen, confidence = camera_view(sc, cfg, truth)
+            seen, confidence, bounds = camera_view(sc, cfg, truth, t)
         else:
             seen = [kp for kp, _ in truth]
             confidence = [np.ones((n, NUM_KEYPOINTS)) for _ in truth]
         people = []
-        for p, kp, conf in zip(sc.people, seen, confidence, strict=True):
+        for p, kp, conf, bound in zip(sc.people, seen, confidence, bounds, strict=True):
             conf = np.array(conf, dtype=float)
             present = np.ones(n, dtype=bool)
             for b in sc.bursts:
@@ -111,7 +113,7 @@ class ScriptedSource:
                     idx = [KEYPOINT_INDEX[k] for k in parts[b.part]]
                     conf[np.ix_(hidden, idx)] = 0.0
             kp = np.where(conf[..., None] > 0, kp, np.nan)
-            people.append((p.person_id, kp, conf, present))
+            people.append((p.person_id, kp, conf, present, bound))
         self._people = people
 
     def frame_index_at(self, t_s: float) -> int | None:
@@ -121,15 +123,20 @@ class ScriptedSource:
 
     def frame(self, index: int) -> SkeletonFrame:
         people = tuple(
-            Person(pid, kp[index], conf[index]) for pid, kp, conf, present in self._people if present[index]
+            Person(pid, kp[index], conf[index], position_uncertainty_m=None if u is None else u[index])
+            for pid, kp, conf, present, u in self._people
+            if present[index]
         )
         return SkeletonFrame(int(index), float(self.t_s[index]), people)
 
 
-def camera_view(sc: Scenario, cfg: dict, truth) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """The scripted people's keypoints (n, 18, 3) and confidences (n, 18) through human_tracker's camera
-    pipeline (``sources.camera_keypoints``): the scene is their eight true capsules with surface radii
-    (``camera`` in data/safety.yaml), the table and the floor; the noise seed is the episode's seed."""
+def camera_view(sc: Scenario, cfg: dict, truth, t_s=None) -> tuple[list[np.ndarray], list[np.ndarray], list]:
+    """The scripted people's keypoints (n, 18, 3), confidences (n, 18) and keypoint bounds (n, 18) (None
+    with the single camera) through human_tracker's camera pipeline (``sources.camera_keypoints``; with
+    ``camera.cameras`` >= 1 of data/safety.yaml, the first N cameras of human_tracker's cameras.yaml, each
+    calibrated, fused and bounded: ``sources.rig_keypoints``): the scene is their eight true capsules with
+    surface radii (``camera`` in data/safety.yaml), the table and the floor; the noise seed is the
+    episode's seed."""
     model, t_true = cam.load_camera()
     plan = load_floor_plan()
     tb = plan.table
@@ -143,9 +150,32 @@ def camera_view(sc: Scenario, cfg: dict, truth) -> tuple[list[np.ndarray], list[
         plan.floor_z_m,
         (tb.x_min_m, tb.x_max_m, tb.y_min_m, tb.y_max_m, plan.floor_z_m, tb.top_z_m),
     )
+    count = int(cfg["camera"].get("cameras", 0))
+    if count > 0:
+        from human_tracker.fusion import load_fusion_params
+        from human_tracker.keypoint_bound import load_keypoint_bounds
+
+        specs = load_rig().select(count)
+        fused = rig_keypoints(
+            kps,
+            scene,
+            model,
+            specs,
+            resolve_rig_calibration(specs, None, sc.seed),
+            surface_to_joint_m(),
+            sc.seed,
+            np.arange(kps.shape[0]) / 30.0 if t_s is None else np.asarray(t_s),
+            load_fusion_params(model),
+            load_keypoint_bounds(),
+        )
+        return (
+            [fused.keypoints_m[:, i] for i in range(len(truth))],
+            [fused.confidence[:, i] for i in range(len(truth))],
+            [fused.uncertainty_m[:, i] for i in range(len(truth))],
+        )
     t_est = resolve_calibration(cfg["camera"]["calibration"], t_true, sc.seed)
     kp, conf, _ = camera_keypoints(kps, scene, model, t_est, surface_to_joint_m(), sc.seed)
-    return [kp[:, i] for i in range(len(truth))], [conf[:, i] for i in range(len(truth))]
+    return [kp[:, i] for i in range(len(truth))], [conf[:, i] for i in range(len(truth))], [None] * len(truth)
 
 
 def _surface_radii(cfg: dict, stature_m: float) -> np.ndarray:
@@ -280,7 +310,8 @@ def _run(spec: EpisodeSpec, keep_timeline: bool) -> dict:
     cfg = load_safety_config()
     sc = scenario(spec.family, spec.seed, cfg)
     params = approach_params(spec.approach)
-    if sc.camera:  # the camera's position uncertainty Z_d in xi, as the study's camera runs (study.yaml)
+    if sc.camera and not int(cfg["camera"].get("cameras", 0)):  # one camera without bounds: Z_d in xi,
+        # as the study's camera runs (study.yaml); with the rig the capsules grow by the keypoint bounds
         z_d = float(load_design().run["camera_position_uncertainty_m"])
         params = with_values(params, {"zones.xi_m": params.zones.xi_m + z_d})
     model = shared_model(params.stop_time.friction)

@@ -50,6 +50,10 @@ camera:                        # the scripted bodies as the depth camera sees th
   # the seed of the camera's noise is the episode's seed; the camera pose the tracker uses: "truth", as the
   # study's camera runs (human_tracker SyntheticSource's default; the ArUco calibration is studied apart)
   calibration: truth
+  # cameras of human_tracker's data/cameras.yaml (issue 24): 2 = the paper's camera and the near camera,
+  # each calibrated from its own ArUco view, fused, with per-keypoint bounds (the capsules grow by them,
+  # Z_d is not added to xi); 0 = the one camera of camera.yaml at the pose above, Z_d in xi
+  cameras: 2
 
 cell:
   tasks: [test_A, test_B]      # panda_sim_bridge tasks (paper Tables III and IV)
