@@ -43,8 +43,11 @@ def joint_state(stamp_ns: int, position, velocity, effort=(), names=JOINT_NAMES,
     )
 
 
-def skeletons(stamp_ns: int, people: list[tuple[int, list, list]], names=KEYPOINT_NAMES) -> bytes:
-    """people: (person_id, keypoints [(x, y, z)] * K, confidence [K])."""
+def skeletons(
+    stamp_ns: int, people: list[tuple[int, list, list]], names=KEYPOINT_NAMES, bounds=None
+) -> bytes:
+    """people: (person_id, keypoints [(x, y, z)] * K, confidence [K]); ``bounds``: per person the
+    per-keypoint position bounds [K] (Skeleton.position_uncertainty_m; None: none)."""
     return encode(
         "ssm_interfaces/msg/Skeletons",
         {
@@ -56,8 +59,10 @@ def skeletons(stamp_ns: int, people: list[tuple[int, list, list]], names=KEYPOIN
                     "keypoint_names": list(names),
                     "keypoints": [{"x": float(x), "y": float(y), "z": float(z)} for x, y, z in points],
                     "confidence": list(map(float, conf)),
+                    "position_uncertainty_m": [] if bounds is None else list(map(float, bounds[i])),
+                    "cameras": [] if bounds is None else ["front_right", "left"],
                 }
-                for pid, points, conf in people
+                for i, (pid, points, conf) in enumerate(people)
             ],
         },
     )

@@ -227,3 +227,19 @@ def test_bad_bags_raise_bag_error_and_stay_untouched(tmp_path: Path) -> None:
     (tmp_path / "corrupt.mcap").write_bytes(bytes(corrupt))
     with pytest.raises(BagError, match="corrupt|CRC"):
         read_bag(tmp_path / "corrupt.mcap")
+
+
+def test_skeleton_bounds_are_read_and_bags_without_them_have_none(tmp_path: Path) -> None:
+    """Skeleton.position_uncertainty_m (issue 24) comes through read_bag; a bag whose messages carry none
+    gives None (the supervisor then uses its global Z_d)."""
+    people = [(0, [(1.0, 2.0, 3.0)] * 18, [0.9] * 18), (4, [(0.0, 0.0, 1.0)] * 18, [0.8] * 18)]
+    bounds = [[0.01 * k for k in range(18)], [0.2] * 18]
+    with BagWriter(tmp_path / "with", chunk_size_bytes=1024 * 1024) as bag:
+        sk = bag.add_topic("/human/skeletons", "ssm_interfaces/msg/Skeletons")
+        for i in range(3):
+            bag.write(sk, lm.skeletons(T0 + i * MS, people, bounds=bounds), T0 + i * MS)
+    h = read_bag(tmp_path / "with").human
+    assert np.allclose(h.position_uncertainty_m[:, 0], [0.01 * k for k in range(18)], atol=1e-7)
+    assert np.allclose(h.position_uncertainty_m[:, 1], 0.2)
+    _cell_bag(tmp_path / "cell")
+    assert read_bag(tmp_path / "cell").human.position_uncertainty_m is None
