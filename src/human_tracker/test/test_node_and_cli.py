@@ -141,3 +141,31 @@ def test_node_exits_with_a_clear_message_on_a_corrupt_recording(tmp_path, proces
     proc = processes.start(_tracker(), "--ros-args", "-p", "source:=recorded_skeleton", "-p", f"file:={bad}")
     assert proc.wait(timeout=30) == 2
     assert "cannot start" in processes.output(proc) and "bad.mcap" in processes.output(proc)
+
+
+def test_skeleton_message_and_mcap_carry_bounds_and_cameras(tmp_path: Path) -> None:
+    from builtin_interfaces.msg import Time
+
+    from human_tracker.mcap_recordings import write_skeletons_mcap
+    from human_tracker.node import skeletons_msg
+    from human_tracker.participants import participant
+    from human_tracker.sources import SyntheticSource
+
+    src = SyntheticSource(participant(0), "test_A", camera_pipeline=True, cameras=2)
+    frame = src.frame(10)
+    msg = skeletons_msg(frame, Time())
+    sk = msg.skeletons[0]
+    assert list(sk.cameras) == list(frame.people[0].cameras) and len(sk.position_uncertainty_m) == 18
+    assert np.allclose(
+        np.array(sk.position_uncertainty_m), frame.people[0].position_uncertainty_m, equal_nan=True
+    )
+    path = tmp_path / "fused.mcap"
+    write_skeletons_mcap(path, [src.frame(k) for k in range(5)])
+    back = RecordedSkeletonSource(path).frame(2)
+    p = back.people[0]
+    assert p.cameras == src.frame(2).people[0].cameras
+    assert np.allclose(
+        p.position_uncertainty_m, src.frame(2).people[0].position_uncertainty_m, equal_nan=True
+    )
+    old = SyntheticSource(participant(0), "test_A", camera_pipeline=True)  # the single camera: no bounds
+    assert len(skeletons_msg(old.frame(3), Time()).skeletons[0].position_uncertainty_m) == 0
