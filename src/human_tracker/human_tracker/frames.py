@@ -22,12 +22,16 @@ class FrameError(ValueError):
 
 @dataclass(frozen=True)
 class Person:
-    """One tracked person: keypoints (18, 3) [m], confidence (18,) in [0, 1], status codes (18,)."""
+    """One tracked person: keypoints (18, 3) [m], confidence (18,) in [0, 1], status codes (18,); with
+    several cameras (fusion.py) a position bound per keypoint (18,) [m] (None: unknown, the supervisor
+    then uses its global Z_d) and the names of the cameras the skeleton used."""
 
     person_id: int
     keypoints_m: np.ndarray
     confidence: np.ndarray
     status: np.ndarray = field(default_factory=lambda: np.zeros(NUM_KEYPOINTS, dtype=np.uint8))
+    position_uncertainty_m: np.ndarray | None = None
+    cameras: tuple[str, ...] = ()
 
     @classmethod
     def checked(cls, person_id: int, keypoints_m, confidence, status=None) -> Person:
@@ -69,3 +73,12 @@ class SkeletonFrame:
                     name = KEYPOINT_STATUS[int(s)]
                     counts[name] = counts.get(name, 0) + 1
         return counts
+
+
+def frame_bounds(people) -> np.ndarray | None:
+    """Per-keypoint bounds (n, 18) [m] of a frame's people, as the supervisor node's conversion of a
+    Skeletons message gives them: None when nobody has any, 0 for a person without (the global xi)."""
+    bounds = [p.position_uncertainty_m for p in people]
+    if all(b is None for b in bounds):
+        return None
+    return np.stack([np.zeros(NUM_KEYPOINTS) if b is None else np.asarray(b, dtype=float) for b in bounds])
