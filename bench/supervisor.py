@@ -116,7 +116,7 @@ def skeleton(key: str, t: float) -> np.ndarray:
 
 def make_inputs(n_states: int):
     """Recorded-like cycle inputs from both tasks (module docstring)."""
-    from ssm_supervisor.cycle import CycleInputs
+    from ssm_supervisor.cycle_data import CycleInputs
     from ssm_supervisor.reference import ReferenceWindow
 
     per_task = n_states // 2
@@ -221,7 +221,8 @@ def speed_scaling_cycle(params, model, strategy):
     import dataclasses
 
     from panda_sim_bridge.tasks import load_task
-    from ssm_supervisor.speed_scaling import PathPreview, SpeedScaler
+    from ssm_supervisor.candidate_window import PathPreview
+    from ssm_supervisor.speed_scaling import SpeedScaler
     from ssm_supervisor.time_scaling import AlphaTransition
 
     def periodic(key: str):

@@ -7,7 +7,7 @@ import numpy as np
 
 from panda_sim_bridge.tasks import load_task
 from ssm_bringup.config import config_path
-from ssm_supervisor.cycle import CycleInputs
+from ssm_supervisor.cycle_data import CycleInputs
 from ssm_supervisor.keypoints import KEYPOINT_NAMES
 from ssm_supervisor.params import load_params
 from ssm_supervisor.reference import ReferenceWindow

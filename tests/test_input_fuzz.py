@@ -77,7 +77,7 @@ def fuzz_payloads(cell, t_s: float) -> dict[str, tuple[list[bytes], list[bytes]]
     from trajectory_msgs.msg import JointTrajectoryPoint
 
     from ssm_supervisor.keypoints import KEYPOINT_NAMES
-    from ssm_supervisor.node import s_to_stamp
+    from ssm_supervisor.node_outputs import s_to_stamp
 
     rng = random.Random(16)
     stamp = s_to_stamp(t_s)
@@ -181,7 +181,8 @@ def test_an_undecodable_sample_is_blamed_on_its_own_topic(ros_node) -> None:
     from ssm_interfaces.msg import Skeletons
 
     from ssm_supervisor.input_checks import joint_state_error
-    from ssm_supervisor.node import INPUT_LIMIT_PARAMETERS, InputLimits, _checked_message
+    from ssm_supervisor.node import INPUT_LIMIT_PARAMETERS, InputLimits
+    from ssm_supervisor.node_inputs import checked_message
 
     qos = QoSProfile(depth=4, reliability=ReliabilityPolicy.RELIABLE)
     pub = ros_node.create_publisher(Skeletons, "/fuzz/skeletons", qos)
@@ -201,5 +202,5 @@ def test_an_undecodable_sample_is_blamed_on_its_own_topic(ros_node) -> None:
     limits = InputLimits(**{name: default for name, default, _ in INPUT_LIMIT_PARAMETERS})
     assert "limit" in joint_state_error(NO_ERROR_TEXT_JOINT_STATE, limits)  # the node stops it here
     with pytest.raises(ValueError) as err:  # and past the checks, deserialize_message has no text of its own
-        _checked_message(NO_ERROR_TEXT_JOINT_STATE, JointState, lambda *_: "", limits)
+        checked_message(NO_ERROR_TEXT_JOINT_STATE, JointState, lambda *_: "", limits)
     assert str(err.value) == f"undecodable CDR ({len(NO_ERROR_TEXT_JOINT_STATE)} bytes)"

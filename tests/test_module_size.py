@@ -11,9 +11,6 @@ LIMIT_LINES = 600
 # supervisor's cycle and node and speed scaling in main, the tracker's camera and calibration by another
 # branch); each entry is removed when its module is split or states its reason.
 PENDING = {
-    "src/ssm_supervisor/ssm_supervisor/cycle.py",
-    "src/ssm_supervisor/ssm_supervisor/node.py",
-    "src/ssm_supervisor/ssm_supervisor/speed_scaling.py",
     "src/human_tracker/human_tracker/camera.py",
     "src/human_tracker/human_tracker/calibration.py",
 }

@@ -143,7 +143,7 @@ class FakeCell:
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
 
-        from ssm_supervisor.node import s_to_stamp
+        from ssm_supervisor.node_outputs import s_to_stamp
 
         stamp = s_to_stamp(self.t_s)
         self.clock_pub.publish(Clock(clock=stamp))
@@ -165,7 +165,7 @@ class FakeCell:
         from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
         from ssm_common.ros_time import s_to_stamp as stamp_of
-        from ssm_supervisor.node import s_to_stamp
+        from ssm_supervisor.node_outputs import s_to_stamp
 
         window = self.sim.reference_window()
         msg = JointTrajectory(joint_names=[f"panda_joint{i}" for i in range(1, 8)])
@@ -317,7 +317,7 @@ def test_resume_only_after_the_hold_time(cell) -> None:
 def test_lockstep_cycle_waits_for_the_skeleton_the_robot_waited_for(ros_node, processes) -> None:
     """Sim time, lockstep: the cycle at t0 uses the frame stamped at or after t0 - lag even when it comes
     after the /clock of t0 (the robot had it; this node's copy was overtaken)."""
-    from ssm_supervisor.node import s_to_stamp
+    from ssm_supervisor.node_outputs import s_to_stamp
 
     cell = start_cell(ros_node, processes, "lockstep_skeleton_lag_s:=0.04", "lockstep_timeout_s:=10.0")
     assert cell.step_until(cell.cleared, 3000)
@@ -356,7 +356,9 @@ def test_cycle_inputs_are_the_newest_samples_stamped_before_t0() -> None:
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Header
 
-    from ssm_supervisor.node import header_stamp_s, s_to_stamp, usable_sample
+    from ssm_supervisor.input_buffer import usable_sample
+    from ssm_supervisor.node_inputs import header_stamp_s
+    from ssm_supervisor.node_outputs import s_to_stamp
 
     def sample(t_s: float) -> tuple[float, bytes]:
         data = serialize_message(JointState(header=Header(stamp=s_to_stamp(t_s))))

@@ -10,8 +10,8 @@ from panda_sim_bridge.preview import PreviewCadence, message_fields, path_sample
 from panda_sim_bridge.sim_params import load_sim_params, supervisor_timing
 from panda_sim_bridge.sim_step import RobotSim
 from panda_sim_bridge.tasks import load_task
+from ssm_supervisor.candidate_window import REFERENCE_STEP_S
 from ssm_supervisor.path_preview_msg import preview_horizon_s
-from ssm_supervisor.speed_scaling import REFERENCE_STEP_S
 from ssm_supervisor.time_scaling import MAX_DURATION_S
 
 HORIZON_S = preview_horizon_s(0.05, 0.05)  # the packaged files: 20 Hz, t_r = 50 ms

@@ -1,6 +1,6 @@
 """The stepping loop of one cell in-process: the nodes' own cores stepped together, deterministically.
 
-The same code as the nodes: ``ssm_supervisor.cycle.Supervisor`` (the supervisor node's core),
+The same code as the nodes: ``ssm_supervisor.supervisor.Supervisor`` (the supervisor node's core),
 ``panda_sim_bridge.sim_step.RobotSim`` (executor, libfranka-like checks and arm of the ``sim`` node) and a
 ``human_tracker`` skeleton source (the tracker node's). Time is the executor's task time t (tick k at
 t = k ms). The timing model of the nodes (docs/design.md, "Timing model"):
@@ -31,10 +31,10 @@ from typing import NamedTuple
 import numpy as np
 
 from human_tracker.frames import frame_bounds
-from ssm_supervisor.cycle import CycleInputs, no_people
+from ssm_supervisor.candidate_window import PathPreview
+from ssm_supervisor.cycle_data import CycleInputs, no_people
 from ssm_supervisor.faults import FaultCode
 from ssm_supervisor.reference import ReferenceWindow
-from ssm_supervisor.speed_scaling import PathPreview
 from ssm_supervisor.stop_trajectory import StopTrajectory
 from ssm_supervisor.supervisor import StepOutput
 

@@ -49,7 +49,7 @@ from ssm_bringup.config import config_path
 from ssm_bringup.safety_body import TRUE_CAPSULE_NAMES, true_capsule_radii, true_capsules
 from ssm_bringup.safety_scenarios import Scenario, load_safety_config, scenario
 from ssm_bringup.study_plan import load_design
-from ssm_supervisor.cycle import CycleInputs, no_people
+from ssm_supervisor.cycle_data import CycleInputs, no_people
 from ssm_supervisor.distances import closest_points
 from ssm_supervisor.keypoints import KEYPOINT_INDEX, NUM_KEYPOINTS
 from ssm_supervisor.params import PAPER_CHECK, SupervisorParams, load_params, with_values

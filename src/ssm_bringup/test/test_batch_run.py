@@ -93,7 +93,7 @@ def test_overrides_and_bad_specs():
     with pytest.raises(RunError, match="unknown supervisor parameter"):
         apply_overrides(supervisor_params(RunSpec(test="A", approach=1, participant=0)), {"zones.nope": 1.0})
     with pytest.raises(RunError, match="approach"):
-        run_one(RunSpec(test="A", approach=5, participant=0))  # 1-4 exist (4: speed_scaling)
+        run_one(RunSpec(test="A", approach=6, participant=0))  # 1-5 exist (4: speed_scaling, 5: pfl_scaling)
     with pytest.raises(RunError):
         run_one(RunSpec(test="A", approach=1, participant=0, task="no_such_task"))
     assert math.isfinite(RunSpec(test="A", approach=1, participant=0).max_time_s)

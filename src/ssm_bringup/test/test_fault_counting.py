@@ -58,7 +58,7 @@ def test_faulted_cycles_are_counted_by_the_code_of_their_first_fault():
         ("fault", ("speed override note", "joint state stale: 9 ms"), (FaultCode.JOINT_STATE_STALE,)),
         ("clear", ("nobody in view",), ()),
     ]
-    params = SimpleNamespace(timing=SimpleNamespace(period_s=0.05), approach="optimal")
+    params = SimpleNamespace(timing=SimpleNamespace(period_s=0.05), approach="optimal", speed_override=False)
     source = SimpleNamespace(frame_index_at=lambda t: None)
     rec = SimpleNamespace(cycle=lambda out: None)
     loop = CellLoop(

@@ -23,7 +23,7 @@ def _out(t0: float) -> SimpleNamespace:
     result = SimpleNamespace(
         t0_s=t0, stop_time_s=0.2, zone_radius_m=np.full(4, 0.9), separation_m=np.full(4, 0.8),
         min_clearance_m=1.5, min_zone_margin_m=0.4, min_distance_m=1.7, people=1, solve_time_s=1e-4,
-        cycle_time_s=2e-4,
+        cycle_time_s=2e-4, closest=None,
     )  # fmt: skip
     return SimpleNamespace(result=result, state_code=2, stop_requested=True, stops_requested=3)
 

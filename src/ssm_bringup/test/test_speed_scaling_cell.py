@@ -35,8 +35,8 @@ def test_pairs_with_approach_4():
 
 def test_the_study_design_runs_approach_4_in_both_tests():
     design = load_design()
-    assert design.tests["A"].approaches == (1, 2, 3, 4) and design.tests["B"].approaches == (1, 2, 4)
-    assert APPROACH_NAMES[4] == "speed_scaling"
+    assert design.tests["A"].approaches == (1, 2, 3, 4, 5) and design.tests["B"].approaches == (1, 2, 4, 5)
+    assert APPROACH_NAMES[4] == "speed_scaling" and APPROACH_NAMES[5] == "pfl_scaling"
     paper = plan_runs(design, PlanOptions(participants=1, tests=("A", "B"), approaches=(1, 2, 3)))
     assert sorted((s.test, s.approach) for s in paper) == [("A", 1), ("A", 2), ("A", 3), ("B", 1), ("B", 2)]
 

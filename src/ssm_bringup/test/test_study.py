@@ -18,7 +18,8 @@ from ssm_bringup.study_plan import PlanOptions, StudyPlanError, load_design, pla
 def test_design_is_the_papers():
     d = load_design()
     assert d.participants == 27
-    assert d.tests["A"].approaches == (1, 2, 3, 4) and d.tests["B"].approaches == (1, 2, 4)  # 4: issue 14
+    # 4: issue 14, 5: issue 23
+    assert d.tests["A"].approaches == (1, 2, 3, 4, 5) and d.tests["B"].approaches == (1, 2, 4, 5)
     assert (d.tests["A"].task, d.tests["B"].path) == ("test_A", "test_B")
 
 

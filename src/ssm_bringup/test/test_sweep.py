@@ -79,4 +79,4 @@ def test_sweep_writes_a_tidy_table_and_plots(tmp_path, capsys):
         ("3", "2.0"),
     ]
     assert {p.name for p in (out / "plots").iterdir()} == {"approach.png", "zones_v_h_m_s.png"}
-    assert "contacts 0" in capsys.readouterr().err  # the progress bar
+    assert "violations 0" in capsys.readouterr().err  # the progress bar

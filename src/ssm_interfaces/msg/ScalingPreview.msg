@@ -1,6 +1,6 @@
 # What the executor plans when it follows a speed override (Approach 4, issue 14), on /panda/scaling_preview:
 # its planned path-time rate (pending overrides applied) and the nominal path q_n(s) ahead, sampled in path
-# time. The supervisor's speed_scaling predicts each candidate override on it (speed_scaling.PathPreview).
+# time. The supervisor's speed_scaling predicts each candidate override on it (candidate_window.PathPreview).
 # Published by the simulated robot when the preview changes and at least once per supervisor period.
 std_msgs/Header header               # stamp = the robot's time of the preview (a tick time)
 bool running                         # false: no preview (the task is not running); the fields below are unset

@@ -27,7 +27,7 @@ def z_to_direction_quaternion(direction: np.ndarray) -> np.ndarray:
 
 
 def contact_label(closest) -> str:
-    """Approach 5's marker text of the closest pair (``cycle.ClosestPair``): its body region, the region's
+    """Approach 5's marker text of the closest pair (``cycle_data.ClosestPair``): its body region, the region's
     permissible speed and the robot capsule's speed, e.g. "chest: v_perm 0.29 m/s, robot 0.12 m/s"."""
     if closest.permissible_speed_m_s <= 0.0:
         return f"{closest.body_region or closest.human_capsule}: no contact while moving"

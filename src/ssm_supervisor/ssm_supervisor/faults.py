@@ -1,6 +1,6 @@
 """Stable codes of the supervisor's faults: what a fault is, apart from how its text words it.
 
-Every fault of a cycle (``cycle.CycleResult.reasons``, faults first) carries one ``FaultCode`` in
+Every fault of a cycle (``cycle_data.CycleResult.reasons``, faults first) carries one ``FaultCode`` in
 ``CycleResult.fault_codes``, in the same order. The text says what happened with the numbers of the cycle
 ("joint state stale: 61.0 ms old (limit 60.0 ms)"); the code says which rule fired (``joint_state_stale``)
 and does not change when the text is reworded, so the study and the safety suite count codes

@@ -11,7 +11,7 @@ uses) into a sample and hands it to an ``InputBuffer``:
   next cycle makes every decision of a sim-time cell reproducible);
 - ``install``: the taken sample becomes the input's newest usable one (it stays until a newer one comes,
   and ages into a fault in the cycle if none does);
-- ``cycle_inputs``: the ``cycle.CycleInputs`` of t0 from the installed samples, conversion errors
+- ``cycle_inputs``: the ``cycle_data.CycleInputs`` of t0 from the installed samples, conversion errors
   included (a malformed joint state or skeleton message is the core's fault, with its reason); with
   ``preview`` (Approach 4) the installed scaling preview as ``path_preview`` when
   ``path_preview_msg.usable_preview`` accepts it (else None: Approach 4 decides as Approach 1), and why not
@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ssm_supervisor.cycle import CycleInputs, no_people
+from ssm_supervisor.cycle_data import CycleInputs, no_people
 from ssm_supervisor.path_preview_msg import PreviewSample, usable_preview
 from ssm_supervisor.reference import ReferenceWindow
 

@@ -4,7 +4,7 @@ Subscribes to ``/joint_states``, ``/panda/reference`` and ``/human/skeletons`` (
 ``/panda/scaling_preview``: ``path_preview_msg``); every cycle (timer on the
 node clock, so sim time works) installs the newest sample of each stamped before the cycle's t0 (the
 1 kHz joint states are polled, not spun: see ``PolledCallbackGroup``), runs
-``ssm_supervisor.cycle.Supervisor.step`` and publishes ``/ssm/status`` (SafetyStatus), the stop trajectory
+``ssm_supervisor.supervisor.Supervisor.step`` and publishes ``/ssm/status`` (SafetyStatus), the stop trajectory
 on ``/ssm/stop_trajectory`` when one is requested, and ``/ssm/markers``. What the cycle takes of the inputs
 (the newest usable sample of each, the sim-time skeleton wait) is ``input_buffer`` (pure); this module
 declares the parameters, converts messages, calls the core and publishes. Parameters are declared typed
@@ -31,30 +31,24 @@ import time
 
 import numpy as np
 import rclpy
-from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Point
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import CallbackGroup
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from ssm_interfaces.msg import SafetyStatus, ScalingPreview, Skeletons
-from std_msgs.msg import ColorRGBA, Float64
+from std_msgs.msg import Float64
 from trajectory_msgs.msg import JointTrajectory
-from visualization_msgs.msg import Marker, MarkerArray
+from visualization_msgs.msg import MarkerArray
 
-from ssm_common import ros_time
-from ssm_common.cdr import CdrError, stamp_ns
-from ssm_common.cdr_arrays import TrajectoryEncoder, durations_ns
+from ssm_common.cdr import CdrError
+from ssm_common.cdr_arrays import TrajectoryEncoder
 from ssm_common.node_main import run_node
 from ssm_common.realtime import raise_dds_threads_logged
 from ssm_common.ros_time import stamp_to_s
 from ssm_supervisor import input_checks, path_preview_msg, topics
 from ssm_supervisor.body_regions import capsule_limits
-from ssm_supervisor.capsule_markers import capsule_cylinder, contact_label
-from ssm_supervisor.capsules import SkeletonError, reorder_keypoints
-from ssm_supervisor.cycle import CycleResult, no_people
+from ssm_supervisor.capsules import SkeletonError
 from ssm_supervisor.input_buffer import (
     GIVE_UP,
     JOINT_STATES,
@@ -72,7 +66,15 @@ from ssm_supervisor.input_buffer import (
     usable_sample,  # noqa: F401  (re-exported: tests/test_supervisor_node.py)
 )
 from ssm_supervisor.input_checks import InputLimits
-from ssm_supervisor.keypoints import NUM_KEYPOINTS
+from ssm_supervisor.node_inputs import (
+    checked_message,
+    header_stamp_s,
+    joint_state_arrays,
+    reference_window,
+    skeleton_arrays,
+    stop_trajectory_bytes,
+)
+from ssm_supervisor.node_outputs import cycle_markers, safety_status
 from ssm_supervisor.params import (
     NODE_NAME,
     ParameterError,
@@ -84,11 +86,10 @@ from ssm_supervisor.params import (
     read_params_section,
 )
 from ssm_supervisor.params_node import declare_parameters
-from ssm_supervisor.reference import ReferenceWindow, ReferenceWindowError, window_from_cdr
+from ssm_supervisor.reference import ReferenceWindow, window_from_cdr
 from ssm_supervisor.robot_model import JOINT_NAMES
 from ssm_supervisor.supervisor import StepOutput, Supervisor
 
-STOP_SAMPLE_PERIOD_S = 0.005  # stop trajectory points every 5 ms (exact reconstruction: quintic)
 WARN_THROTTLE_S = 2.0
 INPUT_QUEUE_DEPTH = 4  # keep-last depth of the inputs: the cycle uses the newest before t0
 MAX_TAKEN = 2 * INPUT_QUEUE_DEPTH  # taken per input and cycle: the queue and as many again (a flood waits)
@@ -125,101 +126,6 @@ MARKER_EVERY_PARAMETER = (
     2,
     "cycles between two /ssm/markers (visualization; 1 = every cycle)",
 )
-# Zone colours by supervisor state (clear, stop, hold, fault), RGBA.
-_STATE_COLOURS = ((0.1, 0.8, 0.2, 0.15), (0.9, 0.1, 0.1, 0.25), (0.95, 0.7, 0.1, 0.2), (0.6, 0.0, 0.6, 0.3))
-
-
-def s_to_stamp(t_s: float) -> Time:
-    """A time [s] as a builtin_interfaces/Time (``ssm_common.ros_time``)."""
-    return ros_time.s_to_stamp(t_s, Time)
-
-
-def joint_state_arrays(msg: JointState) -> tuple[np.ndarray, np.ndarray]:
-    """(q, dq) in panda_joint1..7 order from a JointState (names may be in any order); ValueError if not."""
-    if list(msg.name) == list(JOINT_NAMES):
-        q, dq = np.asarray(msg.position, dtype=float), np.asarray(msg.velocity, dtype=float)
-    else:
-        index = {n: i for i, n in enumerate(msg.name)}
-        missing = [n for n in JOINT_NAMES if n not in index]
-        if missing:
-            raise ValueError(f"joint state lacks {missing}")
-        order = [index[n] for n in JOINT_NAMES]
-        q, dq = np.asarray(msg.position, dtype=float)[order], np.asarray(msg.velocity, dtype=float)[order]
-    if q.shape != (7,) or dq.shape != (7,):
-        raise ValueError(f"joint state has {q.shape[0]} positions and {dq.shape[0]} velocities, expected 7")
-    return q, dq
-
-
-def skeleton_arrays(msg: Skeletons) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
-    """(keypoints (n, 18, 3), confidence (n, 18), person ids (n,), bounds (n, 18) or None) from a Skeletons
-    message. Bounds (``position_uncertainty_m``): None when no person carries them (older trackers); a
-    person without them gets 0 (its capsules do not grow: the global xi covers it)."""
-    if not msg.skeletons:
-        return (*no_people(), None)
-    kps, confs, ids, bounds = [], [], [], []
-    for sk in msg.skeletons:
-        names = list(sk.keypoint_names)
-        points = np.array([(p.x, p.y, p.z) for p in sk.keypoints], dtype=float).reshape(-1, 3)
-        kp, conf = reorder_keypoints(names, points, np.asarray(sk.confidence, dtype=float))
-        u = np.asarray(getattr(sk, "position_uncertainty_m", ()), dtype=float)
-        if u.size:
-            u, _ = reorder_keypoints(names, np.repeat(u[:, None], 3, axis=1), np.ones(u.size))
-            bounds.append(u[:, 0])  # absent names: NaN (missing keypoint)
-        else:
-            bounds.append(None)
-        kps.append(kp)
-        confs.append(conf)
-        ids.append(int(sk.person_id))
-    bound = None
-    if any(b is not None for b in bounds):
-        bound = np.stack([np.zeros(NUM_KEYPOINTS) if b is None else b for b in bounds])
-    return np.stack(kps), np.stack(confs), np.asarray(ids, dtype=np.int64), bound
-
-
-def reference_window(msg: JointTrajectory) -> ReferenceWindow:
-    """The executor's reference window (absolute times = header stamp + time_from_start)."""
-    if list(msg.joint_names) != list(JOINT_NAMES):
-        raise ReferenceWindowError(f"reference joint names {list(msg.joint_names)} are not panda_joint1..7")
-    t0 = stamp_to_s(msg.header.stamp)
-    times = [t0 + p.time_from_start.sec + p.time_from_start.nanosec * 1e-9 for p in msg.points]
-    return ReferenceWindow(
-        np.asarray(times),
-        np.array([p.positions for p in msg.points], dtype=float),
-        np.array([p.velocities for p in msg.points], dtype=float),
-        np.array([p.accelerations for p in msg.points], dtype=float),
-    )
-
-
-def stop_trajectory_bytes(result: CycleResult, encoder: TrajectoryEncoder) -> bytes:
-    """The stop as a serialized JointTrajectory (``ssm_common.cdr_arrays``: no Python message, a tenth
-    of the cost on the stop's path): stamp = its start t0 + t_r, points every 5 ms to rest at t_s with the
-    exact quintic's position, velocity and acceleration."""
-    traj = result.stop_trajectory
-    n = max(1, int(math.ceil(traj.stop_time_s / STOP_SAMPLE_PERIOD_S - 1e-9)))
-    times = np.minimum(np.arange(n + 1) * STOP_SAMPLE_PERIOD_S, traj.stop_time_s)
-    q, dq, ddq = traj.state(times)
-    sec, nanosec = ros_time.s_to_sec_nanosec(result.stop_start_s)
-    return encoder.encode(sec * ros_time.NS_PER_S + nanosec, durations_ns(times), q, dq, ddq)
-
-
-def header_stamp_s(data: bytes) -> float:
-    """header.stamp [s] of a serialized message whose first field is a std_msgs/Header; 0.0 when it has
-    none (``ssm_common.cdr.stamp_ns`` is None: too short, unset or invalid), so that such a sample is
-    the oldest one, which the cycle reports as stale."""
-    stamp = stamp_ns(data)
-    return 0.0 if stamp is None else stamp * 1e-9
-
-
-def _checked_message(data: bytes, msg_type, check, limits: InputLimits):
-    """``data`` deserialized as ``msg_type`` if ``check(data, limits)`` passes; else ValueError with its
-    reason, or with ``undecodable_error`` (not the DDS layer's text, which may be another topic's)."""
-    reason = check(data, limits)
-    if reason:
-        raise ValueError(reason)
-    try:
-        return deserialize_message(data, msg_type)
-    except Exception:
-        raise ValueError(input_checks.undecodable_error(len(data))) from None
 
 
 def _take_raw(sub) -> list[bytes]:
@@ -276,7 +182,7 @@ class PolledCallbackGroup(CallbackGroup):
 
 
 class SupervisorNode(Node):
-    """Thin ROS shell of ``ssm_supervisor.cycle.Supervisor`` (module docstring)."""
+    """Thin ROS shell of ``ssm_supervisor.supervisor.Supervisor`` (module docstring)."""
 
     def __init__(self, file_given: bool = True) -> None:
         super().__init__(NODE_NAME)
@@ -390,7 +296,7 @@ class SupervisorNode(Node):
         stamp = header_stamp_s(data)
         try:
             q, dq = joint_state_arrays(
-                _checked_message(data, JointState, input_checks.joint_state_error, self._limits)
+                checked_message(data, JointState, input_checks.joint_state_error, self._limits)
             )
             return JointStateSample(stamp, q, dq)
         except Exception as exc:  # a bad message is an input fault (the core's reason), not a crash
@@ -411,12 +317,12 @@ class SupervisorNode(Node):
         try:
             return window_from_cdr(data, JOINT_NAMES)
         except CdrError:
-            return reference_window(_checked_message(data, JointTrajectory, lambda *_: "", self._limits))
+            return reference_window(checked_message(data, JointTrajectory, lambda *_: "", self._limits))
 
     def _skeleton_sample(self, data: bytes) -> SkeletonSample:
         stamp = header_stamp_s(data)
         try:
-            msg = _checked_message(data, Skeletons, input_checks.skeletons_error, self._limits)
+            msg = checked_message(data, Skeletons, input_checks.skeletons_error, self._limits)
             wrong_frame = input_checks.frame_error(msg.header.frame_id)
             if wrong_frame:  # keypoints in another frame: not compared with the robot (cycle: a fault)
                 raise ValueError(wrong_frame)
@@ -428,7 +334,7 @@ class SupervisorNode(Node):
     def _preview_sample(self, data: bytes) -> path_preview_msg.PreviewSample:
         stamp = header_stamp_s(data)
         try:
-            m = _checked_message(data, ScalingPreview, input_checks.scaling_preview_error, self._limits)
+            m = checked_message(data, ScalingPreview, input_checks.scaling_preview_error, self._limits)
 
             def fields(t):
                 return (t.t_start_s, t.s_start_s, t.coeffs, t.duration_s, t.target)
@@ -567,7 +473,7 @@ class SupervisorNode(Node):
             if self.params.speed_override:  # every cycle (20 Hz); Approaches 1-3 send none
                 self.override_pub.publish(Float64(data=float(out.speed_override)))
             if self._cycles % self._marker_every == 0 or out.stop_requested:
-                self.marker_pub.publish(self._markers(out, t0))
+                self.marker_pub.publish(cycle_markers(out, t0, self.params.approach))
             self._cycles += 1
             if self.inputs.joint_state_error:
                 self._warn("joint_state", f"malformed joint state: {self.inputs.joint_state_error}")
@@ -594,98 +500,14 @@ class SupervisorNode(Node):
         )
 
     def _status(self, out: StepOutput, t0_s: float, reaction_ms: float, cycle_ms: float) -> SafetyStatus:
-        r, p = out.result, self.params
+        p = self.params
         budget_ms = p.timing.reaction_time_s * 1e3
         exceeded = bool(np.isfinite(reaction_ms) and reaction_ms > budget_ms)
         if exceeded:
             self._warn(
                 "reaction", f"stop published {reaction_ms:.1f} ms after the skeleton (t_r {budget_ms:.0f} ms)"
             )
-        reason = r.reason
-        if out.hold_reason:
-            reason = f"{out.hold_reason}; {reason}"
-        status = SafetyStatus(
-            approach=p.approach,
-            solver=r.solver,
-            state=out.state_code,
-            state_name=out.state_name,
-            stop_requested=out.stop_requested,
-            clear_to_resume=out.clear_to_resume,
-            stops_requested=out.stops_requested,
-            stop_time_s=float(r.stop_time_s),
-            reaction_time_s=p.timing.reaction_time_s,
-            capsule_names=list(r.capsule_names),
-            zone_radius_m=[float(x) for x in r.zone_radius_m],
-            separation_m=[float(x) for x in r.separation_m],
-            people=int(r.people),
-            min_distance_m=float(r.min_distance_m),
-            min_clearance_m=float(r.min_clearance_m),
-            min_zone_margin_m=float(r.min_zone_margin_m),
-            solve_time_ms=float(r.solve_time_s * 1e3),
-            cycle_time_ms=cycle_ms,
-            skeleton_age_ms=float(r.skeleton_age_s * 1e3),
-            joint_state_age_ms=float(r.joint_state_age_s * 1e3),
-            reaction_ms=reaction_ms,
-            reaction_budget_exceeded=exceeded,
-            binding_limit=r.binding_limit,
-            reason=reason,
-            speed_override=float(out.speed_override),
-        )
-        status.header.stamp = s_to_stamp(t0_s)
-        status.header.frame_id = topics.BASE_FRAME
-        if r.closest is not None:
-            c = r.closest
-            status.closest_robot_capsule, status.closest_human_capsule = c.robot_capsule, c.human_capsule
-            status.closest_person_id = c.person_id
-            status.closest_body_region = c.body_region
-            status.closest_permissible_speed_m_s = float(c.permissible_speed_m_s)
-            status.closest_robot_speed_m_s = float(c.robot_speed_m_s)
-            status.closest_point_robot = Point(x=float(c.point_robot_m[0]), y=float(c.point_robot_m[1]),
-                                               z=float(c.point_robot_m[2]))  # fmt: skip
-            status.closest_point_human = Point(x=float(c.point_human_m[0]), y=float(c.point_human_m[1]),
-                                               z=float(c.point_human_m[2]))  # fmt: skip
-        return status
-
-    # ----- markers ------------------------------------------------------------------------------------
-    def _markers(self, out: StepOutput, t0_s: float) -> MarkerArray:
-        r = out.result
-        stamp = s_to_stamp(t0_s)
-        markers: list[Marker] = []
-        zone_colour = _STATE_COLOURS[out.state_code]
-        for k, name in enumerate(r.capsule_names):
-            a, b = r.robot_segments_m[k]
-            if not (np.isfinite(a).all() and np.isfinite(b).all()):
-                continue
-            markers += _capsule(stamp, "robot", k, a, b, float(r.robot_radius_m[k]), (0.2, 0.4, 0.9, 0.8))
-            if np.isfinite(r.zone_radius_m[k]):
-                markers += _capsule(stamp, f"zone_{name}", k, a, b, float(r.zone_radius_m[k]), zone_colour)
-        humans = r.humans
-        for j in range(humans.count):
-            a, b = humans.segments_m[j]
-            markers += _capsule(stamp, "human", j, a, b, float(humans.radii_m[j]), (0.95, 0.5, 0.1, 0.8))
-        line = Marker(ns="closest_pair", id=0, type=Marker.LINE_LIST, action=Marker.DELETE)
-        line.header.stamp, line.header.frame_id = stamp, topics.BASE_FRAME
-        if r.closest is not None:
-            line.action = Marker.ADD
-            line.scale.x = 0.01
-            line.color = ColorRGBA(r=1.0, g=1.0, b=1.0, a=1.0)
-            line.points = [Point(x=float(v[0]), y=float(v[1]), z=float(v[2]))
-                           for v in (r.closest.point_robot_m, r.closest.point_human_m)]  # fmt: skip
-        markers.append(line)
-        if self.params.approach == "pfl_scaling":  # Approach 5: the closest pair's region and speeds
-            label = Marker(ns="closest_pair_limit", id=0, type=Marker.TEXT_VIEW_FACING, action=Marker.DELETE)
-            label.header.stamp, label.header.frame_id = stamp, topics.BASE_FRAME
-            if r.closest is not None:
-                label.action, label.text = Marker.ADD, contact_label(r.closest)
-                p = r.closest.point_human_m
-                label.pose.position = Point(x=float(p[0]), y=float(p[1]), z=float(p[2]) + 0.15)
-                label.pose.orientation.w, label.scale.z = 1.0, 0.06
-                label.color = ColorRGBA(r=1.0, g=1.0, b=1.0, a=1.0)
-            markers.append(label)
-        clear_old = Marker(ns="human", action=Marker.DELETEALL)
-        return (
-            MarkerArray(markers=[clear_old, *markers]) if humans.count == 0 else MarkerArray(markers=markers)
-        )
+        return safety_status(out, p, t0_s, reaction_ms, cycle_ms, exceeded)
 
     def _warn(self, key: str, text: str) -> None:
         """A warning at most every WARN_THROTTLE_S per key (wall time)."""
@@ -693,28 +515,6 @@ class SupervisorNode(Node):
         if now - self._last_warn.get(key, -math.inf) >= WARN_THROTTLE_S:
             self._last_warn[key] = now
             self.get_logger().warning(text)
-
-
-def _capsule(stamp: Time, ns: str, index: int, a, b, radius_m: float, rgba) -> list[Marker]:
-    """A capsule as a cylinder and two spheres (ids 3 index .. 3 index + 2 in namespace ``ns``)."""
-    centre, quat, length = capsule_cylinder(a, b)
-    colour = ColorRGBA(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3])
-    out = []
-    shapes = ((Marker.CYLINDER, centre, length), (Marker.SPHERE, a, 0.0), (Marker.SPHERE, b, 0.0))
-    for i, (kind, position, height) in enumerate(shapes):
-        m = Marker(ns=ns, id=3 * index + i, type=kind, action=Marker.ADD, color=colour)
-        m.header.stamp, m.header.frame_id = stamp, topics.BASE_FRAME
-        m.pose.position = Point(x=float(position[0]), y=float(position[1]), z=float(position[2]))
-        if kind == Marker.CYLINDER:
-            m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w = (
-                float(x) for x in quat
-            )
-        else:
-            m.pose.orientation.w = 1.0
-        m.scale.x = m.scale.y = 2.0 * radius_m
-        m.scale.z = height if kind == Marker.CYLINDER else 2.0 * radius_m
-        out.append(m)
-    return out
 
 
 HELP = """usage: supervisor [--help] [--ros-args [--params-file FILE] [-p name:=value ...]]

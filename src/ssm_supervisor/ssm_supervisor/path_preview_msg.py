@@ -1,4 +1,4 @@
-"""The executor's scaling preview (``ssm_interfaces/ScalingPreview``) as a ``speed_scaling.PathPreview``
+"""The executor's scaling preview (``ssm_interfaces/ScalingPreview``) as a ``candidate_window.PathPreview``
 (pure: arrays in, no rclpy; issue 14, the live cell).
 
 The simulated robot publishes on ``/panda/scaling_preview`` what ``RobotSim.scaling_preview`` gives the
@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ssm_supervisor.speed_scaling import REFERENCE_STEP_S, PathPreview, _hermite_coefficients
+from ssm_supervisor.candidate_window import REFERENCE_STEP_S, PathPreview, hermite_coefficients
 from ssm_supervisor.time_scaling import MAX_DURATION_S, AlphaTransition
 
 N_JOINTS = 7
@@ -69,7 +69,7 @@ class SampledPath:
         self.ends = bool(ends)
         T = np.diff(self.s).tolist()
         # (m - 1, 6, 7): coefficients of (s - s_i)^k on each interval; then those of q' and q''
-        self.c0 = _hermite_coefficients(T, q[:-1], dq[:-1], ddq[:-1], q[1:], dq[1:], ddq[1:])
+        self.c0 = hermite_coefficients(T, q[:-1], dq[:-1], ddq[:-1], q[1:], dq[1:], ddq[1:])
         self.c1 = self.c0[:, 1:] * np.arange(1.0, 6.0)[None, :, None]
         self.c2 = self.c1[:, 1:] * np.arange(1.0, 5.0)[None, :, None]
 

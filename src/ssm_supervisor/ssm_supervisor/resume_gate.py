@@ -17,7 +17,7 @@ import numpy as np
 class ResumeParams:
     """Parameters ``resume.*``: hold time [s], rest threshold [rad/s] (norm of dq), and whether a stopped robot
     resumes only once the person is also outside the zones it had when the stop was engaged
-    (``keep_stop_zones``: spatial hysteresis, see ``cycle.advance``)."""
+    (``keep_stop_zones``: spatial hysteresis, see ``supervisor.advance``)."""
 
     hold_time_s: float
     rest_speed_rad_s: float

@@ -14,14 +14,14 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ssm_supervisor.cycle import (
+from ssm_supervisor.cycle import supervise
+from ssm_supervisor.cycle_data import (
     DECISION_CLEAR,
     DECISION_FAULT,
     DECISION_STOP,
     STATE_NAMES,
     CycleInputs,
     CycleResult,
-    supervise,
 )
 from ssm_supervisor.params import SupervisorParams
 from ssm_supervisor.person_tracking import PeopleTracks

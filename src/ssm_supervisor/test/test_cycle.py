@@ -10,14 +10,8 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 from geometry_fixtures import PAPER_TEST_A_WAYPOINTS, SEGMENT_TIME_S, load, standing_person
 
-from ssm_supervisor.cycle import (
-    DECISION_CLEAR,
-    DECISION_FAULT,
-    DECISION_STOP,
-    CycleInputs,
-    no_people,
-    supervise,
-)
+from ssm_supervisor.cycle import supervise
+from ssm_supervisor.cycle_data import DECISION_CLEAR, DECISION_FAULT, DECISION_STOP, CycleInputs, no_people
 from ssm_supervisor.keypoints import KEYPOINT_INDEX as K
 from ssm_supervisor.params import PAPER_CHECK, with_values
 from ssm_supervisor.quintic import Quintic

@@ -11,7 +11,8 @@ sys.path.insert(0, str(Path(__file__).parent))
 from geometry_fixtures import load, standing_person
 from test_cycle import FailingStrategy, FallbackStrategy, inputs_at, no_time
 
-from ssm_supervisor.cycle import DECISION_CLEAR, DECISION_FAULT, supervise
+from ssm_supervisor.cycle import supervise
+from ssm_supervisor.cycle_data import DECISION_CLEAR, DECISION_FAULT
 from ssm_supervisor.faults import Fault, FaultCode, fault_code, fault_text
 from ssm_supervisor.keypoints import KEYPOINT_INDEX as K
 from ssm_supervisor.params import PAPER_CHECK, with_values

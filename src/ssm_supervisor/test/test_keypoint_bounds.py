@@ -22,7 +22,7 @@ from ssm_supervisor import input_checks
 from ssm_supervisor.capsules import HUMAN_CAPSULE_NAMES, body_parts, human_capsules, valid_capsules
 from ssm_supervisor.keypoints import KEYPOINT_INDEX as K
 from ssm_supervisor.keypoints import KEYPOINT_NAMES
-from ssm_supervisor.node import skeleton_arrays
+from ssm_supervisor.node_inputs import skeleton_arrays
 from ssm_supervisor.person_tracking import PeopleTracks, update_tracks
 
 CAPS = load("optimal").capsules

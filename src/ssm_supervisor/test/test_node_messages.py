@@ -13,7 +13,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from ssm_common.cdr_arrays import TrajectoryEncoder, durations_ns
 from ssm_common.ros_time import s_to_sec_nanosec
 from ssm_supervisor import topics
-from ssm_supervisor.node import STOP_SAMPLE_PERIOD_S, reference_window, stop_trajectory_bytes
+from ssm_supervisor.node_inputs import STOP_SAMPLE_PERIOD_S, reference_window, stop_trajectory_bytes
 from ssm_supervisor.reference import ReferenceWindowError, window_from_cdr
 from ssm_supervisor.robot_model import JOINT_NAMES
 

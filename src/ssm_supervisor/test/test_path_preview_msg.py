@@ -14,7 +14,7 @@ from panda_sim_bridge.scaled import DEFAULT_LIMITS
 from panda_sim_bridge.sim_step import RobotSim
 from ssm_supervisor import input_buffer as ib
 from ssm_supervisor import path_preview_msg as pm
-from ssm_supervisor.speed_scaling import PathPreview, candidate_reference
+from ssm_supervisor.candidate_window import PathPreview, candidate_reference
 from ssm_supervisor.time_scaling import retarget
 
 PERIOD_S = T_R_S = 0.05
@@ -194,7 +194,7 @@ def test_the_horizon_covers_every_path_time_the_search_asks_for(person) -> None:
     sys.path.insert(0, str(Path(__file__).parent))
     from geometry_fixtures import load, standing_person
 
-    from ssm_supervisor.cycle import CycleInputs, no_people
+    from ssm_supervisor.cycle_data import CycleInputs, no_people
     from ssm_supervisor.reference import ReferenceWindow
     from ssm_supervisor.robot_model import PandaModel
     from ssm_supervisor.supervisor import Supervisor

@@ -1,5 +1,5 @@
 """Spatial hysteresis of resuming: a stopped robot resumes only once the person has also left the zones it
-had when the stop was engaged (``resume.keep_stop_zones``, cycle.advance)."""
+had when the stop was engaged (``resume.keep_stop_zones``, supervisor.advance)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from geometry_fixtures import load
 from test_cycle import inputs_at, run
 
-from ssm_supervisor.cycle import DECISION_CLEAR, DECISION_STOP
+from ssm_supervisor.cycle_data import DECISION_CLEAR, DECISION_STOP
 from ssm_supervisor.robot_model import PandaModel
 from ssm_supervisor.stop_time import make_strategy
 from ssm_supervisor.supervisor import SupervisorState, advance

@@ -10,12 +10,13 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 from geometry_fixtures import PAPER_TEST_A_WAYPOINTS, SEGMENT_TIME_S, config_path, load, standing_person
 
-from ssm_supervisor.cycle import DECISION_CLEAR, DECISION_STOP, CycleInputs, no_people
+from ssm_supervisor.candidate_window import PathPreview, candidate_reference
+from ssm_supervisor.cycle_data import DECISION_CLEAR, DECISION_STOP, CycleInputs, no_people
 from ssm_supervisor.params import ParameterError, load_params, with_values
 from ssm_supervisor.quintic import Quintic
 from ssm_supervisor.reference import ReferenceWindow
 from ssm_supervisor.robot_model import PandaModel
-from ssm_supervisor.speed_scaling import PathPreview, _CandidateCheck, candidate_reference
+from ssm_supervisor.speed_scaling import _CandidateCheck
 from ssm_supervisor.supervisor import Supervisor
 from ssm_supervisor.time_scaling import AlphaTransition, ScalingLimits, retarget
 
@@ -300,7 +301,7 @@ def test_shared_steps_decide_as_a_whole_cycle_per_candidate(params, model, react
 
 
 def test_candidate_window_interpolates_bit_for_bit_as_the_reference_window():
-    from ssm_supervisor.speed_scaling import CandidateWindow
+    from ssm_supervisor.candidate_window import CandidateWindow
 
     rng = np.random.default_rng(0)
     for _ in range(40):
@@ -371,7 +372,7 @@ def test_the_window_shortcuts_give_the_values_of_a_fresh_window():
     """A candidate's window from the cycle's ``SampleGrid``, its ``prefix`` (the (a) check of a schedule
     (b) already sampled) and its ``prepare`` (all the times the cycle reads, at once) give, bit for bit,
     what a window computed on its own gives at every time."""
-    from ssm_supervisor.speed_scaling import CandidateWindow, SampleGrid
+    from ssm_supervisor.candidate_window import CandidateWindow, SampleGrid
 
     limits, t0 = ScalingLimits(6.0, 100.0), 10.0
     preview = PathPreview(AlphaTransition.constant(t0, 1.0, 1.0), path)
