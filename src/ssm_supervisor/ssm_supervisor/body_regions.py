@@ -46,7 +46,7 @@ class BodyRegionError(ValueError):
 
 @dataclass(frozen=True)
 class ContactParams:
-    """Parameters ``contact.*`` of Approach 5 (``ssm_bringup/config/pfl_scaling.yaml``, with their sources)."""
+    """Parameters ``contact.*`` of Approach 5 (``ssm_bringup/config/supervisor_common.yaml``, with sources)."""
 
     limits_file: str  # body-region limits ("" = the packaged data/body_regions.yaml)
     payload_kg: float  # m_L of ISO/TS 15066 A.4 (m_R = M / 2 + m_L)

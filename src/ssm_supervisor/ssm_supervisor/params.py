@@ -1,9 +1,10 @@
 """Every parameter of the supervisor, typed and validated; loaded from a ROS 2 parameter file.
 
-The values live in one place only: the parameter files of ``ssm_bringup/config`` (one per approach:
-``optimal.yaml``, ``linear_search.yaml``, ``static.yaml``), in ROS 2 params-file format
-(``supervisor: ros__parameters: ...``, nested by the dotted names below), each value with its source in a
-comment. The dataclasses here carry no defaults, so nothing can silently differ from the files; the one
+The values live in one place only: the parameter layers of ``ssm_bringup/config`` (``supervisor_common.yaml``,
+what every approach shares, and ``approaches/<approach>.yaml``, each approach's own keys), from which the
+complete files ``<approach>.yaml`` that a node takes are generated (``ssm-params``, ``ssm_bringup.param_layers``),
+in ROS 2 params-file format (``supervisor: ros__parameters: ...``, nested by the dotted names below), each
+value with its source in a comment. The dataclasses here carry no defaults, so nothing can silently differ from the files; the one
 exception, ``StopTimeParams`` (owned by ``stop_time.py``), is checked against the files by the tests.
 
 The project's one parameter pattern (``ssm_common.node_params``, whose ``ParameterError``, typing rules,
@@ -91,8 +92,8 @@ class SupervisorParams:
     resume: ResumeParams
     stop_time: StopTimeParams
     tracking: TrackingParams
-    speed_scaling: SpeedScalingParams  # Approaches 4 and 5 (speed_scaling.py); the same in every file
-    contact: ContactParams  # Approach 5 (body_regions.py, pfl_zones.py); the same in every file
+    speed_scaling: SpeedScalingParams  # Approaches 4 and 5 (speed_scaling.py); supervisor_common.yaml
+    contact: ContactParams  # Approach 5 (body_regions.py, pfl_zones.py); supervisor_common.yaml
 
     @property
     def approach_number(self) -> int:
