@@ -17,12 +17,12 @@ PYPKG_META := $(foreach p,$(PKGS),src/$(p)/setup.py src/$(p)/setup.cfg)
 .PHONY: setup demo test test-load test-cell bench study safety lint params clean help
 
 help:
-	@echo "make demo   run one simulated cell (Test A, Approach 1 or APPROACH=speed_scaling, real time), print metrics, bag and plot"
+	@echo "make demo   run one simulated cell (Test A, Approach 1; APPROACH=speed_scaling or pfl_scaling, real time), print metrics, bag and plot"
 	@echo "make test   ruff + the pytest suite (unit, ROS over DDS, across processes)"
 	@echo "make test-load  make test with two busy loops on the cores (the suite must not depend on the load)"
 	@echo "make test-cell  only the whole-cell integration tests of make test (sim time, about 5 minutes)"
 	@echo "make bench  benchmarks -> build/bench/*.json"
-	@echo "make study  the 27-participant study (Approaches 1-4; camera, true keypoints, the paper's check) -> build/study/"
+	@echo "make study  the 27-participant study (Approaches 1-5; camera, true keypoints, the paper's check) -> build/study/"
 	@echo "make safety the adversarial safety suite (2000 episodes per approach) -> build/bench/safety.json"
 	@echo "make lint   ruff check and format check"
 	@echo "make params regenerate the supervisor's complete parameter files config/<approach>.yaml from their layers"
