@@ -254,7 +254,7 @@ class SyntheticSource(SkeletonSource):
         # several cameras (cameras.yaml): each calibrated from its own ArUco view unless told otherwise
         self.rig: tuple[CameraSpec, ...] = ()
         self.rig_t_est: list[np.ndarray] = []
-        if cameras is not None:
+        if cameras is not None and self.camera_pipeline:  # true keypoints need no camera
             try:
                 self.rig = load_rig().select(cameras) if isinstance(cameras, int) else tuple(cameras)
                 self.rig_t_est = resolve_rig_calibration(self.rig, calibration, self.seed)
