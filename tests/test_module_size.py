@@ -7,13 +7,6 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 LIMIT_LINES = 600
-# Long modules being split or explained by work in progress when this test was written (issue 25: the
-# supervisor's cycle and node and speed scaling in main, the tracker's camera and calibration by another
-# branch); each entry is removed when its module is split or states its reason.
-PENDING = {
-    "src/human_tracker/human_tracker/camera.py",
-    "src/human_tracker/human_tracker/calibration.py",
-}
 
 
 def long_modules_without_a_reason() -> set[str]:
@@ -29,7 +22,7 @@ def long_modules_without_a_reason() -> set[str]:
 
 
 def test_no_module_past_600_lines_without_a_reason_at_its_top() -> None:
-    new = sorted(long_modules_without_a_reason() - PENDING)
+    new = sorted(long_modules_without_a_reason())
     assert not new, (
         f"past {LIMIT_LINES} lines without saying why it is one module (split it, or say why): {new}"
     )

@@ -20,6 +20,9 @@ warped with ``warpPerspective`` and area-averaged from 3x supersampling) seen fr
 ``touch_configurations`` solves a damped-least-squares inverse kinematics for the joint configurations
 that put the tip on each corner (plus the operator's placement error), so the calibration runs through
 the same forward kinematics as on the real robot.
+
+One module past 600 lines: the calibration and the synthetic views it is tested on (marker image, touch
+configurations) share the marker's frame and corner conventions above, which must not drift apart.
 """
 
 from __future__ import annotations

@@ -26,6 +26,9 @@ Determinism: every random number is a hash of (seed, frame, pixel or keypoint, s
 by Irwin-Hall of 4 uniforms: arithmetic only), so a pixel's measured depth does not depend on which other
 pixels are computed. The full image (``render_depth_image``) and the fast path that traces only the 5 x 5
 windows (``window_depths_from_scene``) give bit-identical numbers for the same seed (tested).
+
+One module past 600 lines: the camera side and the tracker side share the intrinsics, the hash noise and
+the depth model above, and the bit-identical image and window paths are only checked as one model.
 """
 
 from __future__ import annotations
