@@ -92,33 +92,33 @@ def check_params(p: TrackerParams) -> TrackerParams:
     return p
 
 
+def _synthetic_setup(p: TrackerParams) -> dict:
+    """The synthetic source's arguments: the participant and path, then the rig of ``p.cameras`` cameras (each
+    calibration file, comma-separated, or each camera's ArUco calibration), or with 0 the paper's one camera
+    (``camera_file``, its pose) with its calibration."""
+    setup = {
+        "participants": participant(p.participant, p.cohort_seed),
+        "path": p.path,
+        "seed": p.seed,
+        "camera_pipeline": p.camera_pipeline,
+    }
+    if p.cameras > 0:
+        files = [f.strip() for f in p.calibration_file.split(",")] if "," in p.calibration_file else None
+        return {
+            **setup,
+            "cameras": p.cameras,
+            "calibration": files if files is not None else (p.calibration_file or None),
+        }
+    camera, pose = cam.load_camera(p.camera_file or None)
+    return {**setup, "camera": camera, "t_base_cam": pose, "calibration": p.calibration_file or None}
+
+
 def build_source(p: TrackerParams) -> SkeletonSource:
     """The source the parameters describe; raises ValueError subclasses with a clear message."""
     check_params(p)
     try:
-        if p.source == "synthetic" and p.cameras > 0:
-            files = [f.strip() for f in p.calibration_file.split(",")] if "," in p.calibration_file else None
-            return make_source(
-                "synthetic",
-                participants=participant(p.participant, p.cohort_seed),
-                path=p.path,
-                seed=p.seed,
-                camera_pipeline=p.camera_pipeline,
-                cameras=p.cameras,
-                calibration=files if files is not None else (p.calibration_file or None),
-            )
         if p.source == "synthetic":
-            camera, pose = cam.load_camera(p.camera_file or None)
-            return make_source(
-                "synthetic",
-                participants=participant(p.participant, p.cohort_seed),
-                path=p.path,
-                seed=p.seed,
-                camera_pipeline=p.camera_pipeline,
-                camera=camera,
-                t_base_cam=pose,
-                calibration=p.calibration_file or None,
-            )
+            return make_source("synthetic", **_synthetic_setup(p))
         if p.source == "none":
             return make_source("none", fps=p.rate_hz)
         if p.source == "recorded_skeleton":
