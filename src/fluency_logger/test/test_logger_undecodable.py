@@ -21,28 +21,34 @@ from logger_runs import write_ten_second_run
 PERSON = ([(2.0, 0.0, 1.0 + 0.01 * k) for k in range(18)], [1.0] * 18)
 
 
-def _corrupted_bag(folder: Path, corrupt: bool = True) -> None:
-    """The 10 s run of ``logger_runs`` with Skeletons: moves at 0.5 rad/s except [4, 6) s, done at 10 s; with
-    ``corrupt``, undecodable messages among the good ones: 2 JointStates (truncated, a huge declared name
-    count), 1 Skeletons, 1 SafetyStatus, 1 TaskStatus."""
+def _ten_second_bag(folder: Path, more) -> None:
+    """The 10 s run of ``logger_runs`` (moves at 0.5 rad/s except [4, 6) s, done at 10 s) with Skeletons;
+    ``more(bag, topics, i, stamp)`` writes more at every 2 ms step (``topics``: js, sk, st, ts)."""
     with BagWriter(folder, run_metadata={"approach": "optimal"}) as bag:
         js = bag.add_topic("/joint_states", "sensor_msgs/msg/JointState")
         sk = bag.add_topic("/human/skeletons", "ssm_interfaces/msg/Skeletons")
         st = bag.add_topic("/ssm/status", "ssm_interfaces/msg/SafetyStatus")
         ts = bag.add_topic("/panda/task_status", "ssm_interfaces/msg/TaskStatus")
+        write_ten_second_run(bag, js, st, ts, each=lambda i, stamp: more(bag, (js, sk, st, ts), i, stamp))
 
-        def skeletons_and_corruption(i: int, stamp: int) -> None:
-            if i % 34 == 0:
-                bag.write(sk, lm.skeletons(stamp, [(1, *PERSON)]), stamp)
-            if corrupt and i == 5000:
-                good = lm.joint_state(stamp, [0] * 7, [0] * 7)
-                bag.write(js, good[:23], stamp)  # truncated
-                bag.write(js, good[:20] + b"\xff\xff\xff\x7f" + good[24:], stamp)  # 2^31 joint names
-                bag.write(sk, lm.skeletons(stamp, [(1, *PERSON)])[:40], stamp)
-                bag.write(st, lm.safety_status(stamp)[:30], stamp)
-                bag.write(ts, b"\x00\x01\x00\x00\x01", stamp)
 
-        write_ten_second_run(bag, js, st, ts, each=skeletons_and_corruption)
+def _corrupted_bag(folder: Path, corrupt: bool = True) -> None:
+    """The 10 s run with Skeletons; with ``corrupt``, undecodable messages among the good ones: 2 JointStates
+    (truncated, a huge declared name count), 1 Skeletons, 1 SafetyStatus, 1 TaskStatus."""
+
+    def skeletons_and_corruption(bag, topics, i: int, stamp: int) -> None:
+        js, sk, st, ts = topics
+        if i % 34 == 0:
+            bag.write(sk, lm.skeletons(stamp, [(1, *PERSON)]), stamp)
+        if corrupt and i == 5000:
+            good = lm.joint_state(stamp, [0] * 7, [0] * 7)
+            bag.write(js, good[:23], stamp)  # truncated
+            bag.write(js, good[:20] + b"\xff\xff\xff\x7f" + good[24:], stamp)  # 2^31 joint names
+            bag.write(sk, lm.skeletons(stamp, [(1, *PERSON)])[:40], stamp)
+            bag.write(st, lm.safety_status(stamp)[:30], stamp)
+            bag.write(ts, b"\x00\x01\x00\x00\x01", stamp)
+
+    _ten_second_bag(folder, skeletons_and_corruption)
 
 
 EXPECTED = {"/joint_states": 2, "/human/skeletons": 1, "/ssm/status": 1, "/panda/task_status": 1}
@@ -85,21 +91,17 @@ def test_a_fuzzed_bag_gives_its_metrics_without_warnings(tmp_path: Path) -> None
     rejected them (faults whose clearance came from garbage): the metrics print, without numpy warnings,
     and the faulted cycles' clearances do not count."""
     nan_person = ([(float("nan"),) * 3] * 18, [1.0] * 18)
-    with BagWriter(tmp_path / "fuzz", run_metadata={"approach": "optimal"}) as bag:
-        js = bag.add_topic("/joint_states", "sensor_msgs/msg/JointState")
-        sk = bag.add_topic("/human/skeletons", "ssm_interfaces/msg/Skeletons")
-        st = bag.add_topic("/ssm/status", "ssm_interfaces/msg/SafetyStatus")
-        ts = bag.add_topic("/panda/task_status", "ssm_interfaces/msg/TaskStatus")
 
-        def fuzz(i: int, stamp: int) -> None:
-            if i % 34 == 0:
-                bag.write(sk, lm.skeletons(stamp, [(1, *(nan_person if i % 68 else PERSON))]), stamp)
-            if i % 50 == 25:  # a faulted cycle that measured the garbage
-                bag.write(st, lm.safety_status(stamp, state=3, min_clearance_m=-0.89), stamp)
-            if i % 1000 == 0:
-                bag.write(sk, lm.skeletons(stamp, [(1, *PERSON)])[:40], stamp)  # undecodable
+    def fuzz(bag, topics, i: int, stamp: int) -> None:
+        _, sk, st, _ = topics
+        if i % 34 == 0:
+            bag.write(sk, lm.skeletons(stamp, [(1, *(nan_person if i % 68 else PERSON))]), stamp)
+        if i % 50 == 25:  # a faulted cycle that measured the garbage
+            bag.write(st, lm.safety_status(stamp, state=3, min_clearance_m=-0.89), stamp)
+        if i % 1000 == 0:
+            bag.write(sk, lm.skeletons(stamp, [(1, *PERSON)])[:40], stamp)  # undecodable
 
-        write_ten_second_run(bag, js, st, ts, each=fuzz)
+    _ten_second_bag(tmp_path / "fuzz", fuzz)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # numpy's "invalid value" warnings fail the test
         metrics = compute_metrics(read_bag(tmp_path / "fuzz")).as_dict()
