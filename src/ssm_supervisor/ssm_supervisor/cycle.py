@@ -113,7 +113,6 @@ class Cycle:
     start: float
     tracks: PeopleTracks
     faults: list[Fault] = field(default_factory=list)  # (code, text), ``faults`` module
-    _human_names: tuple[str, ...] = ()  # the human capsules of the pairs (Approach 5's regions)
     notes: list[str] = field(default_factory=list)
 
     def _fault(self, code: FaultCode, text: str) -> None:
@@ -134,8 +133,7 @@ class Cycle:
         robot_q = q_meas if q_meas is not None else (predicted[0] if predicted is not None else None)
         r_v = np.asarray(p.capsules.robot_radius_m, dtype=float)
         segments, pairs = self.robot_pairs(robot_q, humans)
-        self._human_names = humans.names
-        zones = self._zones(sizing, pairs, r_v, lead, lead_motion)
+        zones = self._zones(sizing, pairs, r_v, lead, lead_motion, humans.names)
         ages = t0 - humans.seen_s if humans.seen_s is not None else sk_age
         allowance = _allowance(p, zones, humans.names, lead, ages)
         check = _check_pairs(pairs, zones, humans, r_v, allowance)
@@ -152,7 +150,7 @@ class Cycle:
         names = tuple(getattr(self.model, "capsule_names", DEFAULT_ROBOT_CAPSULES))
         closest = _closest(check, pairs, humans, names)
         if closest is not None and isinstance(zones, PflZones):
-            closest = self._pfl_closest(closest, check, zones, q_meas, dq_meas)
+            closest = self._pfl_closest(closest, check, zones, humans.names, q_meas, dq_meas)
         zone_k, sep_k = _per_capsule(zones, check)
         return CycleResult(
             decision=decision,
@@ -391,7 +389,7 @@ class Cycle:
             return trajectory, motion, 0.0
         return res.trajectory, motion, float(res.solve_time_s)
 
-    def _zones(self, trajectory, pairs, r_v: np.ndarray, lead: float, lead_motion) -> Zones:
+    def _zones(self, trajectory, pairs, r_v: np.ndarray, lead: float, lead_motion, human_names) -> Zones:
         """Table I for the configured approach (the static zones when no stop could be planned); Approach 5
         cuts Approach 1's zones per pair where the robot is slow enough (``pfl_zones``)."""
         p = self.params
@@ -412,24 +410,23 @@ class Cycle:
         )
         if approach != "pfl_scaling" or directions is None:
             return zones
-        if (
-            states is not None
-        ):  # the lead at its nodes; else constant: the measured speed, Table I's start speed
+        # the lead at its nodes; else a constant speed: the measured one, or Table I's start speed
+        if states is not None:
             horizon = horizon_speeds(lead, t_s, states.weights_s, lead_speed, kin, directions)
         else:
             speed = lead_motion / lead if lead_motion is not None else endpoint_speed(kin.start_velocity_m_s)
             horizon = horizon_speeds(lead, t_s, None, speed, kin, directions)
         limits = capsule_limits(p.contact, float(self.model.moving_mass_kg))
-        _, v_perm = limits.of(self._human_names)
+        _, v_perm = limits.of(human_names)
         return cut_zones(
             zones, horizon, np.asarray(v_perm), p.contact.speed_margin, p.zones.v_h_m_s, p.zones.xi_m, r_v
         )
 
-    def _pfl_closest(self, closest: ClosestPair, check, zones: PflZones, q, dq) -> ClosestPair:
+    def _pfl_closest(self, closest: ClosestPair, check, zones: PflZones, human_names, q, dq) -> ClosestPair:
         """The closest pair with its body region, v_perm and the robot capsule's speed at the joint state."""
         p = self.params
         k, j = np.unravel_index(np.argmin(check.margin), check.margin.shape)
-        regions, _ = capsule_limits(p.contact, float(self.model.moving_mass_kg)).of(self._human_names)
+        regions, _ = capsule_limits(p.contact, float(self.model.moving_mass_kg)).of(human_names)
         speed = float("nan")
         if q is not None and dq is not None:
             velocity = self.model.capsule_points_and_velocities(q, dq)[1]
