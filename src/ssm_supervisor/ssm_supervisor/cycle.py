@@ -422,15 +422,16 @@ class Cycle:
             zones, horizon, np.asarray(v_perm), p.contact.speed_margin, p.zones.v_h_m_s, p.zones.xi_m, r_v
         )
 
+    def measured_speeds(self, state) -> np.ndarray:
+        """End-point speed v_k (k,) [m/s] of each robot capsule at the measured ``state`` (q, dq)."""
+        return endpoint_speed(self.model.capsule_points_and_velocities(*state)[1])
+
     def _pfl_closest(self, closest: ClosestPair, check, zones: PflZones, human_names, q, dq) -> ClosestPair:
         """The closest pair with its body region, v_perm and the robot capsule's speed at the joint state."""
         p = self.params
         k, j = np.unravel_index(np.argmin(check.margin), check.margin.shape)
         regions, _ = capsule_limits(p.contact, float(self.model.moving_mass_kg)).of(human_names)
-        speed = float("nan")
-        if q is not None and dq is not None:
-            velocity = self.model.capsule_points_and_velocities(q, dq)[1]
-            speed = float(endpoint_speed(velocity)[k])
+        speed = float("nan") if q is None or dq is None else float(self.measured_speeds((q, dq))[k])
         return replace(
             closest,
             body_region=regions[j],

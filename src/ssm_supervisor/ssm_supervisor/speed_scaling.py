@@ -37,7 +37,8 @@ reference is the motion at that rate, and raising it would command a motion no c
 
 Cost per cycle. A check is ``cycle.supervise`` on the candidate's reference, but most of a cycle does not
 depend on alpha: the input checks, the human capsules and their tracking, the prediction at t0 + t_r and this
-cycle's stop (one exact solve), the robot capsules at the measured configuration and the closest points of
+cycle's stop (one exact solve), the robot capsules at the measured configuration (and, for Approach 5, their
+speeds at the measured state) and the closest points of
 every pair. ``_SharedStepsCycle`` runs those steps (``SHARED_STEPS``) once per cycle, for the first
 candidate, and replays what they returned and added (faults, notes, the tracks) for the others; a candidate
 computes only what alpha changes: its rate (``retarget``, once per alpha, shared by (a) and (b)), its
@@ -126,7 +127,7 @@ class _CachedStrategy:
 # the two reference samples around t0 + t_r (the same for all candidates when t0 + t_r is a sample time, as
 # with the defaults: alpha acts from t0 + t_r on). Each is remembered under what it depends on besides those
 # (``_memo_key``), so that a candidate whose samples differ there gets its own (the result stays exact).
-SHARED_STEPS = ("joint_state", "humans", "predict", "plan", "robot_pairs")
+SHARED_STEPS = ("joint_state", "humans", "predict", "plan", "robot_pairs", "measured_speeds")
 
 
 def _arrays_key(value) -> tuple:
@@ -151,7 +152,8 @@ def _memo_key(cycle: Cycle, name: str, args) -> tuple:
             ref.start_s,
             *_arrays_key((times[i : i + 2], ref.q[i : i + 2], ref.dq[i : i + 2], ref.ddq[i : i + 2])),
         )
-    if name in ("plan", "robot_pairs"):  # the predicted state, the configuration of the robot capsules
+    # the predicted state, the configuration of the robot capsules, the measured state
+    if name in ("plan", "robot_pairs", "measured_speeds"):
         return _arrays_key(args[0])
     return ()
 
