@@ -39,8 +39,8 @@ Cost per cycle. A check is ``cycle.supervise`` on the candidate's reference, but
 depend on alpha: the input checks, the human capsules and their tracking, the prediction at t0 + t_r and this
 cycle's stop (one exact solve), the robot capsules at the measured configuration (and, for Approach 5, their
 speeds at the measured state) and the closest points of every pair. ``_SharedStepsCycle`` runs those steps
-(``SHARED_STEPS``) once per cycle, for the first candidate, and replays what they returned and added (faults, notes, the tracks) for the others; a candidate
-computes only what alpha changes: its rate (``retarget``, once per alpha, shared by (a) and (b)), its
+(``SHARED_STEPS``) once per cycle, for the first candidate, and replays what they returned and added
+(faults, notes, the tracks) for the others; a candidate computes only what alpha changes: its rate (``retarget``, once per alpha, shared by (a) and (b)), its
 reference samples (``CandidateWindow``), the state at t0 + L (or L + D_b), the lead motion S_r, one exact
 solve of t_s' from that state, the stop kinematics of S_s, the zones, the human allowances and the pair
 check. Each candidate's result is bit for bit the one of a whole ``cycle.supervise`` (``reuse=False`` runs
