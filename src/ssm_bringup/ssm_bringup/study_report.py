@@ -630,7 +630,15 @@ def approach4_section(results: dict) -> list[str]:
 APPROACH5_METRICS = ("T_TIME_s", "R_IDLE_pct", "C_ACT_WS_pct", "R_STOPS_n", MEAN_OVERRIDE)
 
 
-def approach5_section(results: dict) -> list[str]:
+def _paper_approach1(paper: dict, test: str, metric: str):
+    """The paper's Approach 1 mean of ``metric`` in ``test`` (Tables V, VI; None where it has none)."""
+    table = (paper or {}).get(f"test_{test}", {})
+    if 1 not in table.get("approaches", []) or metric not in table.get("metrics", {}):
+        return None
+    return table["metrics"][metric]["mean"][table["approaches"].index(1)]
+
+
+def approach5_section(results: dict, paper: dict | None = None) -> list[str]:
     """Approach 5 (SSM with power and force limiting) against Approaches 1-4 (issue 23): the means of each test,
     the paper's Approach 1, and the targets (T-TIME <= the paper's Approach 1, every run complete, 0 violations)."""
     lines: list[str] = []
@@ -638,7 +646,7 @@ def approach5_section(results: dict) -> list[str]:
         approaches = [int(a) for a in t["statistics"]["approaches"]]
         if 5 not in approaches:
             continue
-        st, comp = t["statistics"]["metrics"], t["comparison"]
+        st = t["statistics"]["metrics"]
         head = " | ".join(f"A{a} sim" for a in approaches)
         lines += [
             f"Test {name}:",
@@ -647,12 +655,12 @@ def approach5_section(results: dict) -> list[str]:
             "|---|---|" + "---|" * len(approaches),
         ]
         for metric in APPROACH5_METRICS:
-            paper_cell = comp.get(metric, {}).get("approaches", {}).get("1")
             cells = " | ".join(_f(st[metric]["approaches"][str(a)]["mean"], metric) for a in approaches)
-            paper = _f(paper_cell["paper_mean"], metric) if paper_cell else ""
-            lines.append(f"| {LABELS[metric]} | {paper} | {cells} |")
+            lines.append(
+                f"| {LABELS[metric]} | {_f(_paper_approach1(paper, name, metric), metric)} | {cells} |"
+            )
         tt = st["T_TIME_s"]["approaches"]["5"]["mean"]
-        paper_tt = comp.get("T_TIME_s", {}).get("approaches", {}).get("1", {}).get("paper_mean")
+        paper_tt = _paper_approach1(paper, name, "T_TIME_s")
         s5 = t["safety"].get("5", {})
         lines += [
             "",
@@ -722,7 +730,7 @@ def write_report(results: dict, paper: dict, out: Path, options=None) -> Path:
         "Issue 23: contact allowed below the body region's permissible speed (ISO/TS 15066 Annex A), none with "
         "the head; the target is the paper's Approach 1 T-TIME, measured there with the holes issue 13 closed.",
         "",
-        *approach5_section(results),
+        *approach5_section(results, paper),
         "",
     ]
     lines += ["## Contacts", "", *contacts_section(results), ""]
