@@ -347,6 +347,24 @@ def _moving_at(t: np.ndarray, joints: JointTrace, speed_rad_s: float) -> np.ndar
     return _speed_at(joints, t, joint_speed_max(joints)) > speed_rad_s
 
 
+def contact_masks(
+    clearance: ClearanceTrace,
+    violating: ClearanceTrace,
+    joints: JointTrace,
+    start_s: float,
+    end_s: float,
+    contact_speed_rad_s: float = 1e-3,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(violation, permitted) per instant of ``clearance`` in the window: a contact while moving
+    (``clearance`` < 0) that is a violation (``violating``, the ``contact_rule.violation_gap_m`` trace at the
+    same instants, < 0), or not (Approach 5's permitted contacts)."""
+    t = np.asarray(clearance.t_s, dtype=float)
+    gap = np.nan_to_num(np.asarray(clearance.clearance_m, dtype=float), nan=np.inf)
+    bad = np.nan_to_num(np.asarray(violating.clearance_m, dtype=float), nan=np.inf) < 0.0
+    hit = (gap < 0.0) & _moving_at(t, joints, contact_speed_rad_s) & _in_window(t, start_s, end_s)
+    return hit & bad, hit & ~bad
+
+
 def permitted_contacts(
     clearance: ClearanceTrace,
     violating: ClearanceTrace,
@@ -355,15 +373,10 @@ def permitted_contacts(
     end_s: float,
     contact_speed_rad_s: float = 1e-3,
 ) -> int:
-    """Episodes of a contact while moving (``clearance`` < 0) that is no violation (``violating``, the
-    ``contact_rule.violation_gap_m`` trace at the same instants, is not < 0): Approach 5's permitted ones."""
-    t = np.asarray(clearance.t_s, dtype=float)
-    if t.size == 0:
+    """Episodes of Approach 5's permitted contacts (``contact_masks``)."""
+    if np.asarray(clearance.t_s).size == 0:
         return 0
-    gap = np.nan_to_num(np.asarray(clearance.clearance_m, dtype=float), nan=np.inf)
-    bad = np.nan_to_num(np.asarray(violating.clearance_m, dtype=float), nan=np.inf) < 0.0
-    hit = (gap < 0.0) & ~bad & _moving_at(t, joints, contact_speed_rad_s) & _in_window(t, start_s, end_s)
-    return len(true_runs(hit))
+    return len(true_runs(contact_masks(clearance, violating, joints, start_s, end_s, contact_speed_rad_s)[1]))
 
 
 def max_contact_speed_ratio(
@@ -401,11 +414,11 @@ def contact_kinds(arrays: RunArrays, params: MetricParams | None = None):
     params = params or load_metric_params()
     clearance = clearance_from_safety(arrays.safety)
     violating, _ = supervisor_contact_traces(arrays.safety)
-    t = np.asarray(clearance.t_s, dtype=float)
+    masks = contact_masks(
+        clearance, violating, arrays.joints, -math.inf, math.inf, params.contact_speed_rad_s
+    )
     gap = np.nan_to_num(np.asarray(clearance.clearance_m, dtype=float), nan=np.inf)
-    moving = _moving_at(t, arrays.joints, params.contact_speed_rad_s)
-    violation = moving & (gap < 0.0) & (np.asarray(violating.clearance_m) < 0.0)
-    return t, gap, violation, moving & (gap < 0.0) & ~violation
+    return np.asarray(clearance.t_s, dtype=float), gap, *masks
 
 
 def true_runs(mask: np.ndarray) -> list[tuple[int, int]]:
