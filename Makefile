@@ -56,8 +56,9 @@ $(VENV)/.stamp-packages: $(VENV)/.stamp-interfaces $(VENV)/.stamp-extras $(PYPKG
 	@echo "setup: done ($(VENV) ready; source tools/env.sh to use the nodes by hand)"
 
 APPROACH ?= optimal
+ROBOT ?= panda
 demo: setup
-	$(ENV) ssm-cell demo --approach $(APPROACH)
+	$(ENV) ssm-cell demo --approach $(APPROACH) --robot $(ROBOT)
 
 test: setup
 	$(ENV) ruff check . && ruff format --check .

@@ -247,9 +247,9 @@ def repeated_task(seconds: float) -> Path:
     """The Test A task (Table III) with enough cycles to last at least ``seconds`` of nominal time."""
     import yaml
 
-    from panda_sim_bridge.tasks import DATA_DIR, load_task
+    from panda_sim_bridge.tasks import load_task, task_path
 
-    raw = yaml.safe_load((DATA_DIR / "test_A.yaml").read_text())
+    raw = yaml.safe_load(task_path("test_A").read_text())
     per_cycle_s = load_task("test_A").duration_s / raw["cycles"]
     raw.update(name="test_A_long", cycles=int(np.ceil(seconds / per_cycle_s)))
     path = OUT / "test_A_long.yaml"

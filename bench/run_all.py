@@ -19,7 +19,7 @@ from pathlib import Path
 
 BENCH = Path(__file__).resolve().parent
 OUT = BENCH.parent / "build" / "bench"
-ORDER = ("supervisor", "pfl_sampling", "sim", "tracker", "logger", "cell", "study", "scale")
+ORDER = ("supervisor", "pfl_sampling", "stop_times", "sim", "tracker", "logger", "cell", "study", "scale")
 
 
 def record_load(since_monotonic: float, load_before: tuple[float, float, float]) -> None:

@@ -3,7 +3,7 @@
 Two models, selectable:
 - ``KinematicArm``: ideal tracking, measured = commanded (effort = inverse dynamics of the command when a
   robot model is given, else zeros).
-- ``DynamicArm``: the Panda's rigid-body dynamics (``ssm_supervisor.robot_model.PandaModel``, Pinocchio ABA)
+- ``DynamicArm``: the robot's rigid-body dynamics (``ssm_supervisor.robot_model.RobotModel``, Pinocchio ABA)
   driven by a joint-space computed-torque tracking controller at 1 kHz:
 
       tau = RNEA_ctrl(q, dq, ddq_d + Kp (q_d - q) + Kd (dq_d - dq))       (inverse-dynamics feed-forward
@@ -40,7 +40,9 @@ class ArmConfig:
     plant_friction: str = "none"  # friction of the simulated robot: "none", "viscous_coulomb", "gaz"
     controller_friction: str = "none"  # friction the controller compensates
     substeps: int = 1  # plant integration steps per 1 ms period
-    torque_rate_limit: bool = True  # saturate |dtau/dt| at Table II (1000 Nm/s)
+    torque_rate_limit: bool = (
+        True  # saturate |dtau/dt| at the robot's dtau_max (the Panda's Table II: 1000 Nm/s)
+    )
 
 
 class KinematicArm:
@@ -48,8 +50,8 @@ class KinematicArm:
 
     def __init__(self, q0: np.ndarray, model=None):
         self.q = np.array(q0, dtype=float)
-        self.dq = np.zeros(7)
-        self.tau = np.zeros(7) if model is None else model.gravity(self.q)
+        self.dq = np.zeros_like(self.q)
+        self.tau = np.zeros_like(self.q) if model is None else model.gravity(self.q)
         self.model = model
         self.tracking_error_rad = 0.0
 
@@ -63,15 +65,15 @@ class KinematicArm:
         """Joint torques [Nm]: inverse dynamics of the current command (zeros without a model)."""
         if self.tau is None:
             if self.model is None:
-                self.tau = np.zeros(7)
+                self.tau = np.zeros_like(self.q)
             else:
                 self.tau = self.model.rnea_unchecked(self.q, self.dq, self._ddq)
         return self.tau
 
     def hold(self) -> None:
         self.q = np.array(self.q, dtype=float)
-        self.dq = np.zeros(7)
-        self.tau = np.zeros(7) if self.model is None else self.model.gravity(self.q)
+        self.dq = np.zeros_like(self.q)
+        self.tau = np.zeros_like(self.q) if self.model is None else self.model.gravity(self.q)
 
 
 class DynamicArm:
@@ -82,9 +84,13 @@ class DynamicArm:
         self.dt_s = float(dt_s)
         self.h = self.dt_s / max(int(config.substeps), 1)
         self.q = np.array(q0, dtype=float)
-        self.dq = np.zeros(7)
-        self.tau = controller.rnea_unchecked(self.q, self.dq, np.zeros(7))
-        self._desired = (self.q.copy(), np.zeros(7), np.zeros(7))  # at rest where it starts
+        self.dq = np.zeros_like(self.q)
+        self.tau = controller.rnea_unchecked(self.q, self.dq, np.zeros_like(self.q))
+        self._desired = (
+            self.q.copy(),
+            np.zeros_like(self.q),
+            np.zeros_like(self.q),
+        )  # at rest where it starts
         limits = plant.limits
         self._tau_max = np.asarray(limits.tau_max, dtype=float)
         self._dtau_step = np.asarray(limits.dtau_max, dtype=float) * self.dt_s
@@ -130,15 +136,15 @@ class DynamicArm:
 
     def hold(self) -> None:
         self._held = True
-        self.dq = np.zeros(7)
-        self.tau = self.plant.gravity(self.q) if self.finite else np.zeros(7)
+        self.dq = np.zeros_like(self.q)
+        self.tau = self.plant.gravity(self.q) if self.finite else np.zeros_like(self.q)
 
 
 def _forward_dynamics(plant):
     """ddq = ABA(q, dq, tau - friction(dq)) without per-call input checks (the arm's arrays are valid).
 
-    Uses ``PandaModel.forward_dynamics_unchecked`` when the model has it, else Pinocchio's ABA on the model's
-    own Pinocchio model and data (same equation as ``PandaModel.forward_dynamics``).
+    Uses ``RobotModel.forward_dynamics_unchecked`` when the model has it, else Pinocchio's ABA on the model's
+    own Pinocchio model and data (same equation as ``RobotModel.forward_dynamics``).
     """
     fn = getattr(plant, "forward_dynamics_unchecked", None)
     if fn is not None:

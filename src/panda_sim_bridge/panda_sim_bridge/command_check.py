@@ -71,7 +71,7 @@ class CommandMonitor:
         )
 
     def accept(self, q_sent: np.ndarray) -> None:
-        """Commands (m, 7) that were actually sent, in order: they become the history of the next check."""
+        """Commands (m, n) that were actually sent, in order: they become the history of the next check."""
         m = q_sent.shape[0]
         if m >= 3:
             self._history = q_sent[-3:].copy()
@@ -79,7 +79,7 @@ class CommandMonitor:
             self._history = np.vstack([self._history[m:], q_sent])
 
     def check(self, q_cmd: np.ndarray) -> Violation | None:
-        """The first violation in the commands (n, 7) that would follow the history, or None."""
+        """The first violation in the commands (m, n) that would follow the history, or None."""
         x = np.vstack([self._history, q_cmd])
         bad_rows = []
         if not np.all(np.isfinite(q_cmd)):

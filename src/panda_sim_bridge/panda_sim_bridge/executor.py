@@ -58,7 +58,7 @@ from panda_sim_bridge.segments import (
     ResumeSegment,
     StopSegment,
 )
-from panda_sim_bridge.stops import STOP_TIME_WC_S, StopRequest, plan_feasible_stop
+from panda_sim_bridge.stops import STOP_TIME_WC_S, StopRequest, StopRequestError, plan_feasible_stop
 from panda_sim_bridge.tasks import Task
 from ssm_supervisor.robot_model import JointLimits, load_limits
 from ssm_supervisor.time_scaling import AlphaTransition, ScalingLimits, clamp_override, retarget
@@ -103,7 +103,7 @@ class Counters:
 
 @dataclass(frozen=True)
 class Block:
-    """Commands for ticks k0 .. k0 + n - 1 (times t = k dt), all in one mode: arrays (n, 7)."""
+    """Commands for ticks k0 .. k0 + n - 1 (times t = k dt), all in one mode: arrays (n, n_q)."""
 
     k0: int
     mode: str
@@ -118,7 +118,7 @@ class Block:
 
 @dataclass(frozen=True)
 class ReferenceWindow:
-    """The planned reference: times [s] (m,), and q, dq, ddq (m, 7)."""
+    """The planned reference: times [s] (m,), and q, dq, ddq (m, n)."""
 
     times_s: np.ndarray
     q: np.ndarray
@@ -143,9 +143,9 @@ class Executor:
         if not (math.isfinite(start_s) and 0.0 <= start_s < task.duration_s):
             raise ValueError(f"start_s must be in [0, {task.duration_s}) s, got {start_s!r}")
         self.task = task
-        self.limits = limits or load_limits()
+        self.limits = limits or load_limits()  # the Panda's without limits
         self.config = config or ExecutorConfig()
-        self.model = model  # optional PandaModel: torque and torque-rate check of the resume ramp
+        self.model = model  # optional RobotModel: torque and torque-rate check of the resume ramp
         self.dt_s = float(self.config.dt_s)
         self.tick = 0  # the last commanded tick; the robot rests at the task's start at t = 0
         self.counters = Counters()
@@ -217,7 +217,14 @@ class Executor:
 
     # ----- inputs -------------------------------------------------------------------------------------
     def push_stop(self, request: StopRequest) -> None:
-        """A stop from the supervisor (or a fail-safe stop from the node); see the module docstring."""
+        """A stop from the supervisor (or a fail-safe stop from the node); see the module docstring.
+        StopRequestError if its predicted state is not one of this robot's (a joint count of another)."""
+        for name in ("q_i", "dq_i", "ddq_i"):
+            value = getattr(request, name)
+            if value is not None and np.shape(value) != (self.limits.nq,):
+                raise StopRequestError(
+                    f"{name} must have {self.limits.nq} values (one per joint), got {value!r}"
+                )
         if self._segment.mode not in MOVING:
             self.counters.ignored_stops += 1
             self._event("stop_ignored", f"{request.source} stop while {self._segment.mode}")
@@ -489,7 +496,8 @@ class Executor:
         cfg = self.config
         m = int(round(cfg.reference_horizon_s / cfg.reference_step_s)) + 1
         times = self.time_s + np.arange(m) * cfg.reference_step_s
-        q, dq, ddq = np.empty((m, 7)), np.empty((m, 7)), np.empty((m, 7))
+        n = self.limits.nq
+        q, dq, ddq = np.empty((m, n)), np.empty((m, n)), np.empty((m, n))
         seg = self._segment
         pending = list(self._pending) if seg.mode in MOVING else []
         overrides = list(self._overrides)

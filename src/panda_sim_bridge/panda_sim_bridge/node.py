@@ -72,7 +72,7 @@ from ssm_common.ros_time import ns_to_sec_nanosec, stamp_to_ns
 from ssm_supervisor import topics
 from ssm_supervisor.params import params_file_given
 from ssm_supervisor.params_node import declare_parameters
-from ssm_supervisor.robot_model import JOINT_NAMES, PandaModel
+from ssm_supervisor.robot_model import RobotModel
 
 UNRECORDED_TOPICS = ls.UNRECORDED_TOPICS
 DT_NS = ls.DT_NS  # 1 kHz
@@ -110,7 +110,8 @@ class SimNode(Node):
         # real time: each stop's delay from its cycle's start (stamp - t_r) to its arrival here (loop stats)
         self.stop_delays_ms: collections.deque = collections.deque(maxlen=STOP_DELAYS_KEPT)
         self.stop_time_wc_s = timing.stop_time_wc_s
-        task = load_task(p.task)
+        model = RobotModel(timing.robot, friction=p.plant_friction)  # the supervisor's robot
+        task = load_task(p.task, robot=model.description)
         ex_config = ExecutorConfig(
             watchdog_timeout_s=watchdog_timeout_s(p, timing),
             missing_stop_timeout_s=off_if_zero(p.missing_stop_timeout_s),
@@ -121,7 +122,6 @@ class SimNode(Node):
         arm_config = ArmConfig(
             mode=p.mode, plant_friction=p.plant_friction, controller_friction=p.controller_friction
         )
-        model = PandaModel(friction=arm_config.plant_friction)
         self.sim = RobotSim(task, executor_config=ex_config, arm_config=arm_config, model=model)
         self.inbox: collections.deque = collections.deque()
         self.status_seen = threading.Event()  # news for the lockstep (a status, a frame, a progress)
@@ -181,9 +181,9 @@ class SimNode(Node):
                 raw=True,
             )  # fmt: skip
         # the 1 kHz joint states and the reference windows are published pre-serialized (``cdr_arrays``)
-        self._js = JointStateEncoder(JOINT_NAMES)
+        self._js = JointStateEncoder(model.joint_names)
         w = self.sim.reference_window()
-        self._ref = TrajectoryEncoder(JOINT_NAMES)
+        self._ref = TrajectoryEncoder(model.joint_names)
         self._ref_times_ns = durations_ns(w.times_s - w.times_s[0])
         self._thread = threading.Thread(target=self._loop, name="sim-1kHz", daemon=True)
         mode = "sim time (/clock)" if self.sim_time else "real time"
@@ -227,7 +227,7 @@ class SimNode(Node):
     def _on_stop(self, data: bytes) -> None:
         arrived_ns = time.time_ns()
         try:
-            stop = parse_stop_bytes(data, _deserialize_trajectory)
+            stop = parse_stop_bytes(data, _deserialize_trajectory, self.sim.joint_names)
             self.inbox.append(("stop", stop))
             if not self.sim_time:  # the cycle began t_r before the stop's start (wall clock)
                 cycle_start_ns = stop[0] - int(round(self.override_delay_s * 1e9))  # stop[0]: start [ns]

@@ -34,7 +34,7 @@ from ssm_supervisor.time_scaling import AlphaTransition
 @dataclass(frozen=True)
 class ScalingPreview:
     """The preview at task time ``time_s``: ``schedule`` None when the task is not running (or the executor
-    does not follow overrides); the path samples ``s`` (m,), ``q``, ``dq_ds``, ``d2q_ds2`` (m, 7) and
+    does not follow overrides); the path samples ``s`` (m,), ``q``, ``dq_ds``, ``d2q_ds2`` (m, n) and
     whether the last sample is the task's end (``path_ends``)."""
 
     time_s: float
@@ -66,7 +66,7 @@ def scaling_preview(executor, horizon_s: float) -> ScalingPreview:
     """The preview of ``executor`` (a ``panda_sim_bridge.executor.Executor``) at its last tick."""
     t = executor.time_s
     schedule = executor.scaling_preview()
-    empty = np.zeros((0, 7))
+    empty = np.zeros((0, executor.limits.nq))
     if schedule is None:
         return ScalingPreview(t, None, np.zeros(0), empty, empty, empty, False)
     s, ends = path_samples(executor.task, float(schedule.path_time(t)), horizon_s)

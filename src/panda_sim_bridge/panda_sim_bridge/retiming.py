@@ -69,7 +69,7 @@ class ResumeRamp:
         return self.s_start + pos, vel, acc, jerk
 
     def joint_motion(self, task: Task, t_s: np.ndarray, order: int = 2) -> tuple[np.ndarray, ...]:
-        """(q, dq, ddq[, dddq]), each (n, 7), of the re-timed path at ``t_s`` [s] from the resume start."""
+        """(q, dq, ddq[, dddq]), each (m, n), of the re-timed path at ``t_s`` [s] from the resume start."""
         s, sd, sdd, sddd = self.scaling(t_s)
         derivs = task.evaluate(s, order=max(order, 2))
         q, q1, q2 = derivs[0], derivs[1], derivs[2]

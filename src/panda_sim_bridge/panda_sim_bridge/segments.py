@@ -120,4 +120,5 @@ class HoldSegment:
 
     def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         n = np.shape(t)[0]
-        return np.tile(self.q, (n, 1)), np.zeros((n, 7)), np.zeros((n, 7))
+        z = np.zeros((n, self.q.shape[0]))
+        return np.tile(self.q, (n, 1)), z, z.copy()

@@ -219,11 +219,13 @@ def load_sim_params(path: str | Path | None = None) -> SimParams:
 
 @dataclass(frozen=True)
 class SupervisorTiming:
-    """The supervisor's numbers the robot uses (``supervisor_timing``): its period, t_s,wc and t_r [s]."""
+    """The supervisor's numbers the robot uses (``supervisor_timing``): its period, t_s,wc and t_r [s], and
+    the robot description it supervises (the simulated arm is that robot: one home)."""
 
     period_s: float
     stop_time_wc_s: float
     reaction_time_s: float
+    robot: str
 
     @property
     def preview_horizon_s(self) -> float:
@@ -235,11 +237,13 @@ class SupervisorTiming:
 
 
 def supervisor_timing(p: SimParams) -> SupervisorTiming:
-    """The supervisor's period, t_s,wc and t_r from its parameter file (``supervisor_params_file``, "" = the
+    """The supervisor's period, t_s,wc, t_r and robot from its parameter file (``supervisor_params_file``, "" = the
     packaged optimal.yaml); ParameterError naming the file and the parameter."""
     path = p.supervisor_params_file or packaged_params_file()
     sup = load_params(path)
-    return SupervisorTiming(sup.timing.period_s, sup.stop_time.t_s_wc_s, sup.timing.reaction_time_s)
+    return SupervisorTiming(
+        sup.timing.period_s, sup.stop_time.t_s_wc_s, sup.timing.reaction_time_s, sup.robot
+    )
 
 
 def watchdog_timeout_s(p: SimParams, timing: SupervisorTiming) -> float | None:

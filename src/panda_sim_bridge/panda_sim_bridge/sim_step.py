@@ -27,6 +27,7 @@ from panda_sim_bridge.executor import Block, Executor, ExecutorConfig, Reference
 from panda_sim_bridge.segments import ERROR, MODES, STOPPED
 from panda_sim_bridge.stops import StopRequest
 from panda_sim_bridge.tasks import Task, load_task
+from ssm_supervisor.robot_description import DEFAULT_ROBOT, load_description
 from ssm_supervisor.robot_model import JointLimits, load_limits
 
 BLOCK_TICKS = 50  # one supervisor period at 1 kHz
@@ -34,7 +35,7 @@ BLOCK_TICKS = 50  # one supervisor period at 1 kHz
 
 @dataclass(frozen=True)
 class JointState:
-    """Measured joint state: position [rad], velocity [rad/s], effort [Nm], each (7,), at ``time_s``."""
+    """Measured joint state: position [rad], velocity [rad/s], effort [Nm], each (n,), at ``time_s``."""
 
     time_s: float
     position: np.ndarray
@@ -68,7 +69,7 @@ class SimStatus:
 @dataclass(frozen=True)
 class Trace:
     """What ``advance(..., record=True)`` returns: per tick the time [s], mode index (``segments.MODES``),
-    nominal time [s], commanded and measured states (n, 7)."""
+    nominal time [s], commanded and measured states (n, n_q)."""
 
     time_s: np.ndarray
     mode: np.ndarray
@@ -84,7 +85,7 @@ class Trace:
 class RobotSim:
     """The simulated Panda with its task executor, stepped 1 ms at a time (module docstring).
 
-    ``model``: an ``ssm_supervisor.robot_model.PandaModel`` (optional in kinematic mode: with it, efforts
+    ``model``: an ``ssm_supervisor.robot_model.RobotModel`` (optional in kinematic mode: with it, efforts
     and the resume's torque check are computed; created if None in dynamic mode). ``start_s``: the nominal
     time the task starts from (``Executor``); a running start (``wait_for_clear_to_start`` false) mid-task
     puts the kinematic arm and the command history on the task's motion at that instant.
@@ -100,15 +101,19 @@ class RobotSim:
         model=None,
         limits: JointLimits | None = None,
         start_s: float = 0.0,
+        robot: str = DEFAULT_ROBOT,
     ):
-        self.task = load_task(task) if isinstance(task, str) else task
+        robot = model.description if model is not None else robot  # the model's robot, else ``robot``
+        self.task = load_task(task, robot=robot) if isinstance(task, str) else task
         arm_config = arm_config or ArmConfig()
         if mode is not None:
             arm_config = ArmConfig(**{**arm_config.__dict__, "mode": mode})
         if arm_config.mode not in ("kinematic", "dynamic"):
             raise ValueError(f"mode must be 'kinematic' or 'dynamic', got {arm_config.mode!r}")
         self.arm_config = arm_config
-        self.limits = limits or (model.limits if model is not None else load_limits())
+        self.limits = limits or (model.limits if model is not None else load_limits(robot))
+        self.robot = robot
+        self.joint_names = load_description(robot).joint_names  # the order of every joint vector
         self.executor = Executor(self.task, self.limits, executor_config, model, start_s=start_s)
         self.dt_s = self.executor.dt_s
         q0, dq0, ddq0 = self.executor.commanded_state()
@@ -227,7 +232,7 @@ class RobotSim:
         """Send ``q`` (and feed-forwards) instead of the executor's command at the next step: fault injection
         for tests of the libfranka-like checks."""
         self._drop_block()
-        z = np.zeros(7)
+        z = np.zeros(self.limits.nq)
         self._inject = (
             np.asarray(q, float),
             z if dq is None else np.asarray(dq, float),
@@ -260,7 +265,7 @@ class RobotSim:
             return None
         n = int(n_steps)
         t, mode, s = np.empty(n), np.empty(n, dtype=np.int8), np.empty(n)
-        arrays = [np.empty((n, 7)) for _ in range(6)]
+        arrays = [np.empty((n, self.limits.nq)) for _ in range(6)]
         for k in range(n):
             self.step()
             t[k] = self.time_s
@@ -318,7 +323,7 @@ class RobotSim:
                 self._bad = violation.index
                 self._pending_violation = violation
         if not self._kinematic and not self.arm.finite and self.executor.mode != ERROR:
-            self.executor.fail("simulation diverged: non-finite joint state", np.zeros(7))
+            self.executor.fail("simulation diverged: non-finite joint state", np.zeros(self.limits.nq))
             self.arm.hold()
 
     def _to_error(self, i: int) -> None:
@@ -329,21 +334,23 @@ class RobotSim:
         self.executor.fail(violation.reason, np.array(self.arm.q))
         # the rest of the block is the old plan: hold from the next step on
         self._bq = np.tile(self.arm.q, (self._n, 1))
-        self._bdq = np.zeros((self._n, 7))
-        self._bddq = np.zeros((self._n, 7))
+        self._bdq = np.zeros((self._n, self.limits.nq))
+        self._bddq = np.zeros((self._n, self.limits.nq))
         self._n = i + 1  # refill (with the error hold) at the next step
         self._bad = -1
 
 
 def _dynamic_models(model, config: ArmConfig):
-    """Plant and controller PandaModels with their friction models (reusing ``model`` where it fits)."""
-    from ssm_supervisor.robot_model import PandaModel
+    """Plant and controller RobotModels with their friction models (reusing ``model`` where it fits; the
+    Panda's without one)."""
+    from ssm_supervisor.robot_model import RobotModel
 
     def make(friction: str):
         if model is not None and model.friction == friction:
             return model
-        inertials = model.inertials if model is not None else "gaz"
-        return PandaModel(friction=friction, inertials=inertials)
+        if model is None:
+            return RobotModel(DEFAULT_ROBOT, friction=friction)
+        return RobotModel(model.description, friction=friction, inertials=model.inertials)
 
     plant = make(config.plant_friction)
     controller = (

@@ -21,7 +21,6 @@ import numpy as np
 from ssm_common.cdr import CdrError
 from ssm_common.cdr_arrays import decode_trajectory
 from ssm_common.ros_time import NS_PER_S, stamp_to_ns, stamp_to_s
-from ssm_supervisor.robot_model import JOINT_NAMES
 
 StopFields = tuple[int, float, np.ndarray, "np.ndarray | None", "np.ndarray | None"]
 
@@ -30,16 +29,19 @@ class StopMessageError(ValueError):
     """A stop trajectory message that cannot be read (the node then stops at once with t_s,wc)."""
 
 
-def parse_stop_bytes(data: bytes, deserialize: Callable[[bytes], object]) -> StopFields:
-    """(start stamp [ns], t_s [s], q_i, dq_i, ddq_i) of a serialized stop (module docstring);
-    ``deserialize(data)`` -> a JointTrajectory message for the layouts the fast reader does not take."""
+def parse_stop_bytes(
+    data: bytes, deserialize: Callable[[bytes], object], joint_names: tuple[str, ...]
+) -> StopFields:
+    """(start stamp [ns], t_s [s], q_i, dq_i, ddq_i) of a serialized stop (module docstring) of the robot
+    with ``joint_names``; ``deserialize(data)`` -> a JointTrajectory message for the layouts the fast
+    reader does not take."""
     try:
         (sec, nanosec), names, d, q, dq, ddq = decode_trajectory(data)
     except CdrError:
-        return parse_stop_message(deserialize(data))
+        return parse_stop_message(deserialize(data), joint_names)
     if d.shape[0] == 0:
         raise StopMessageError("stop trajectory without points")
-    order = _joint_order(names)
+    order = _joint_order(names, joint_names)
     first = [
         _vector(v[0], order, what)
         for v, what in ((q, "positions"), (dq, "velocities"), (ddq, "accelerations"))
@@ -49,12 +51,12 @@ def parse_stop_bytes(data: bytes, deserialize: Callable[[bytes], object]) -> Sto
     return _fields(sec * NS_PER_S + nanosec, t0, t1, *first)
 
 
-def parse_stop_message(msg) -> StopFields:
-    """(start stamp [ns], t_s [s], q_i, dq_i, ddq_i) of a JointTrajectory stop message (module docstring);
-    velocities and accelerations may be empty (None)."""
+def parse_stop_message(msg, joint_names: tuple[str, ...]) -> StopFields:
+    """(start stamp [ns], t_s [s], q_i, dq_i, ddq_i) of a JointTrajectory stop message (module docstring)
+    of the robot with ``joint_names``; velocities and accelerations may be empty (None)."""
     if not msg.points:
         raise StopMessageError("stop trajectory without points")
-    order = _joint_order(list(msg.joint_names))
+    order = _joint_order(list(msg.joint_names), joint_names)
     first, last = msg.points[0], msg.points[-1]
 
     def vec(values, what: str, optional: bool) -> np.ndarray | None:
@@ -69,17 +71,17 @@ def parse_stop_message(msg) -> StopFields:
     return _fields(stamp_to_ns(msg.header.stamp), t0, stamp_to_s(last.time_from_start), q, dq, ddq)
 
 
-def _joint_order(names: list[str]) -> list[int]:
+def _joint_order(names: list[str], joint_names: tuple[str, ...]) -> list[int]:
     if not names:
-        return list(range(7))
-    if sorted(names) != sorted(JOINT_NAMES) or len(names) != 7:
-        raise StopMessageError(f"stop trajectory joint names {names} are not panda_joint1..7")
-    return [names.index(n) for n in JOINT_NAMES]
+        return list(range(len(joint_names)))
+    if sorted(names) != sorted(joint_names) or len(names) != len(joint_names):
+        raise StopMessageError(f"stop trajectory joint names {names} are not {list(joint_names)}")
+    return [names.index(n) for n in joint_names]
 
 
 def _vector(values, order: list[int], what: str) -> np.ndarray:
-    if len(values) != 7:
-        raise StopMessageError(f"stop trajectory first point has {len(values)} {what}, expected 7")
+    if len(values) != len(order):
+        raise StopMessageError(f"stop trajectory first point has {len(values)} {what}, expected {len(order)}")
     arr = np.asarray(values, dtype=float)[order]
     if not np.all(np.isfinite(arr)):
         raise StopMessageError(f"stop trajectory {what} contain NaN or inf")

@@ -33,7 +33,7 @@ class StopRequestError(ValueError):
 class StopRequest:
     """A stop as the supervisor sends it: start time [s] on the executor's clock and stop time t_s [s].
 
-    ``q_i, dq_i, ddq_i`` are the supervisor's predicted start state (optional, (7,) each); the executor
+    ``q_i, dq_i, ddq_i`` are the supervisor's predicted start state (optional, (n,) each); the executor
     starts from its own commanded state and reports the difference.
     """
 
@@ -51,8 +51,8 @@ class StopRequest:
             raise StopRequestError(f"stop time t_s must be positive and finite, got {self.stop_time_s!r}")
         for name in ("q_i", "dq_i", "ddq_i"):
             value = getattr(self, name)
-            if value is not None and (np.shape(value) != (7,) or not np.all(np.isfinite(value))):
-                raise StopRequestError(f"{name} must be 7 finite numbers, got {value!r}")
+            if value is not None and (np.ndim(value) != 1 or not np.all(np.isfinite(value))):
+                raise StopRequestError(f"{name} must be one finite number per joint, got {value!r}")
 
     @classmethod
     def from_trajectory(cls, trajectory, start_time_s: float, source: str = "supervisor") -> StopRequest:

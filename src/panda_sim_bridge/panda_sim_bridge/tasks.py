@@ -8,7 +8,8 @@ waypoint. The nominal time ``s`` runs from 0 to ``duration_s`` (30 s for the pap
 Peak values of one segment (used by the loader's limit check): |dq| = 15 |h| / (8 T) at u = 1/2,
 |ddq| = 10 |h| / (sqrt(3) T^2) at u = 1/2 -+ sqrt(3)/6, |dddq| = 60 |h| / T^3 at u = 0 and 1.
 
-Task files live in ``panda_sim_bridge/data/<name>.yaml`` (format documented in ``data/test_A.yaml``).
+A robot's tasks live in its description folder, ``ssm_supervisor/data/robots/<robot>/tasks/<name>.yaml``
+(format documented in the Panda's ``tasks/test_A.yaml``; docs/robots.md).
 """
 
 from __future__ import annotations
@@ -21,9 +22,13 @@ import numpy as np
 import yaml
 
 from ssm_supervisor.quintic import Quintic
-from ssm_supervisor.robot_model import JOINT_NAMES, JointLimits, load_limits
-
-DATA_DIR = Path(__file__).parent / "data"
+from ssm_supervisor.robot_description import (
+    DEFAULT_ROBOT,
+    DescriptionError,
+    JointLimits,
+    RobotDescription,
+    load_description,
+)
 
 
 class TaskError(ValueError):
@@ -35,7 +40,7 @@ class Task:
     """A nominal joint-space task: rest-to-rest quintic segments, evaluated at nominal time ``s`` [s]."""
 
     name: str
-    waypoints: np.ndarray  # (m, 7) [rad], as given in the file
+    waypoints: np.ndarray  # (m, n) [rad], as given in the file
     knots_s: np.ndarray  # (K + 1,) nominal start time of each segment, then the end time [s]
     segments: tuple[Quintic, ...]  # K rest-to-rest quintics
     cycles: int
@@ -56,7 +61,7 @@ class Task:
 
     @property
     def path_points(self) -> np.ndarray:
-        """Joint positions at every knot (K + 1, 7): the waypoints in the order the task visits them."""
+        """Joint positions at every knot (K + 1, n): the waypoints in the order the task visits them."""
         return np.vstack([seg.coeffs[0] for seg in self.segments] + [self.state(self.duration_s)[0][None]])
 
     def state(self, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -66,7 +71,7 @@ class Task:
         return q[0], dq[0], ddq[0]
 
     def evaluate(self, s: np.ndarray, order: int = 3) -> tuple[np.ndarray, ...]:
-        """q(s) and its first ``order`` (0..3) derivatives with respect to s, each (n, 7), at times s (n,).
+        """q(s) and its first ``order`` (0..3) derivatives with respect to s, each (m, n), at times s (m,).
 
         Outside [0, duration_s] the task rests at its first or last point (derivatives zero).
         """
@@ -86,10 +91,10 @@ class _Tables:
     """Precomputed Horner tables of the task: coefficients of q, q', q'', q''' per segment."""
 
     knots_s: np.ndarray  # (K + 1,)
-    c0: np.ndarray  # (K, 6, 7) coefficients of q, highest degree last
-    c1: np.ndarray  # (K, 5, 7) of q'
-    c2: np.ndarray  # (K, 4, 7) of q''
-    c3: np.ndarray  # (K, 3, 7) of q'''
+    c0: np.ndarray  # (K, 6, n) coefficients of q, highest degree last
+    c1: np.ndarray  # (K, 5, n) of q'
+    c2: np.ndarray  # (K, 4, n) of q''
+    c3: np.ndarray  # (K, 3, n) of q'''
     q_first: np.ndarray
     q_last: np.ndarray
 
@@ -120,7 +125,7 @@ def _evaluate(tb: _Tables, s: np.ndarray, order: int) -> tuple[np.ndarray, ...]:
     t = t[:, None]
     out = []
     for table in (tb.c0, tb.c1, tb.c2, tb.c3)[: order + 1]:
-        c = table[idx]  # (n, deg + 1, 7)
+        c = table[idx]  # (m, deg + 1, n)
         acc = c[:, -1].copy()
         for k in range(c.shape[1] - 2, -1, -1):
             acc *= t
@@ -144,11 +149,14 @@ def build_task(
     return_to_start: bool = True,
     limits: JointLimits | None = None,
 ) -> Task:
-    """A validated Task from waypoints (m, 7) [rad] and segment time(s) [s] (see the module docstring)."""
+    """A validated Task from waypoints (m, n) [rad] and segment time(s) [s] (see the module docstring);
+    ``limits`` default to the Panda's (Table II)."""
+    limits = limits or load_description(DEFAULT_ROBOT).limits
+    n = limits.nq
     wp = np.asarray(waypoints, dtype=float)
-    if wp.ndim != 2 or wp.shape[1] != 7 or wp.shape[0] < 2:
+    if wp.ndim != 2 or wp.shape[1] != n or wp.shape[0] < 2:
         raise TaskError(
-            f"task {name!r}: waypoints must be at least 2 rows of 7 joint positions, got {wp.shape}"
+            f"task {name!r}: waypoints must be at least 2 rows of {n} joint positions, got {wp.shape}"
         )
     if not np.all(np.isfinite(wp)):
         raise TaskError(f"task {name!r}: waypoints contain NaN or inf")
@@ -164,7 +172,6 @@ def build_task(
             f"task {name!r}: segment_time_s must be one positive number or {per_cycle} of them, "
             f"got {segment_time_s!r}"
         )
-    limits = limits or load_limits()
     _check_positions(name, wp, limits)
     segments = []
     for _ in range(int(cycles)):
@@ -183,7 +190,7 @@ def _check_positions(name: str, wp: np.ndarray, limits: JointLimits) -> None:
         i, j = np.argwhere(low | high)[0]
         raise TaskError(
             f"task {name!r}: waypoint {i + 1} joint {j + 1} = {wp[i, j]:.4f} rad is outside "
-            f"[{limits.q_min[j]:.4f}, {limits.q_max[j]:.4f}] (Table II)"
+            f"[{limits.q_min[j]:.4f}, {limits.q_max[j]:.4f}] (the robot's limits)"
         )
 
 
@@ -200,24 +207,45 @@ def _check_segment_peaks(name: str, k: int, h: np.ndarray, T: float, limits: Joi
         if peak[j] > limit[j]:
             raise TaskError(
                 f"task {name!r}: segment {k + 1} peak {what} of joint {j + 1} is {peak[j]:.3f} {unit} "
-                f"> {limit[j]:.3f} {unit} (Table II); lengthen segment_time_s"
+                f"> {limit[j]:.3f} {unit} (the robot's limits); lengthen segment_time_s"
             )
 
 
-def available_tasks() -> tuple[str, ...]:
-    """Names of the tasks shipped in the package's data folder."""
-    return tuple(sorted(p.stem for p in DATA_DIR.glob("*.yaml")))
+def available_tasks(robot: str | Path | RobotDescription = DEFAULT_ROBOT) -> tuple[str, ...]:
+    """Names of the tasks in the robot's description folder."""
+    return tuple(sorted(p.stem for p in load_description(robot).tasks_dir.glob("*.yaml")))
 
 
-def load_task(name_or_path: str | Path, limits: JointLimits | None = None) -> Task:
-    """A task by packaged name (``"test_A"``, ``"test_B"``) or from a YAML file path."""
+def task_path(name_or_path: str | Path, robot: str | Path | RobotDescription = DEFAULT_ROBOT) -> Path:
+    """The file of a task: a name in the robot's ``tasks`` folder, or a file path."""
     path = Path(name_or_path)
     if not path.suffix:
-        path = DATA_DIR / f"{name_or_path}.yaml"
+        try:
+            d = load_description(robot)
+        except DescriptionError as exc:
+            raise TaskError(str(exc)) from exc
+        path = d.tasks_dir / f"{name_or_path}.yaml"
         if not path.is_file():
-            raise TaskError(f"unknown task {name_or_path!r}; packaged tasks: {', '.join(available_tasks())}")
+            known = ", ".join(available_tasks(d)) or "none"
+            raise TaskError(f"unknown task {name_or_path!r} for robot {d.name}; its tasks: {known}")
     if not path.is_file():
         raise TaskError(f"task file not found: {path}")
+    return path
+
+
+def load_task(
+    name_or_path: str | Path,
+    limits: JointLimits | None = None,
+    robot: str | Path | RobotDescription = DEFAULT_ROBOT,
+) -> Task:
+    """A task of ``robot`` by name (``"test_A"``, ``"test_B"``) or from a YAML file path, checked against the
+    robot's limits (or ``limits``)."""
+    path = task_path(name_or_path, robot)
+    try:
+        d = load_description(robot)
+    except DescriptionError as exc:
+        raise TaskError(str(exc)) from exc
+    limits = limits or d.limits
     try:
         raw = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
@@ -227,9 +255,11 @@ def load_task(name_or_path: str | Path, limits: JointLimits | None = None) -> Ta
     missing = [key for key in ("waypoints", "segment_time_s") if key not in raw]
     if missing:
         raise TaskError(f"task file {path} lacks {', '.join(missing)}")
-    names = tuple(raw.get("joint_names", JOINT_NAMES))
-    if names != JOINT_NAMES:
-        raise TaskError(f"task file {path}: joint_names must be {list(JOINT_NAMES)}, got {list(names)}")
+    names = tuple(raw.get("joint_names", d.joint_names))
+    if names != d.joint_names:
+        raise TaskError(
+            f"task file {path}: joint_names must be {d.name}'s {list(d.joint_names)}, got {list(names)}"
+        )
     try:
         return build_task(
             str(raw.get("name", path.stem)),
@@ -239,7 +269,5 @@ def load_task(name_or_path: str | Path, limits: JointLimits | None = None) -> Ta
             return_to_start=bool(raw.get("return_to_start", True)),
             limits=limits,
         )
-    except (TypeError, ValueError) as exc:
-        if isinstance(exc, TaskError):
-            raise
+    except (TypeError, ValueError) as exc:  # TaskError included: the message then names the file
         raise TaskError(f"task file {path}: {exc}") from exc

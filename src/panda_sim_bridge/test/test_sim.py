@@ -252,7 +252,9 @@ def test_malformed_stop_request_is_a_clear_error() -> None:
     with pytest.raises(StopRequestError):
         StopRequest(float("nan"), 0.2)
     with pytest.raises(StopRequestError):
-        StopRequest(1.0, 0.2, q_i=np.zeros(3))
+        StopRequest(1.0, 0.2, q_i=np.zeros((2, 3)))
+    with pytest.raises(StopRequestError):  # a state of another robot (3 joints instead of the Panda's 7)
+        RobotSim("test_A").executor.push_stop(StopRequest(1.0, 0.2, q_i=np.zeros(3)))
 
 
 # ----- watchdog -----------------------------------------------------------------------------------

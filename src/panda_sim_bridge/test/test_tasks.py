@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from panda_sim_bridge.tasks import TaskError, available_tasks, build_task, load_task
+from panda_sim_bridge.tasks import TaskError, available_tasks, build_task, load_task, task_path
 from ssm_supervisor.quintic import Quintic
 
 # The paper's reference numbers, shipped with the study (src/ssm_bringup/ssm_bringup/data/); read as a file of
@@ -122,3 +122,26 @@ def test_unknown_task_names_the_packaged_ones() -> None:
 def test_build_task_checks_cycles() -> None:
     with pytest.raises(TaskError, match="cycles"):
         build_task("x", [[0, 0, 0, -1.5, 0, 1.5, 0], [0.1, 0, 0, -1.5, 0, 1.5, 0]], 1.0, cycles=0)
+
+
+@pytest.mark.parametrize("robot", ["ur10", "xarm7"])
+def test_every_robot_has_its_test_a_and_b_tasks_in_its_limits(robot: str) -> None:
+    """Issue 25: 4 waypoints, quintic segments, 3 cycles, checked against the robot's own limits."""
+    from ssm_supervisor.robot_description import load_description
+
+    for name in ("test_A", "test_B"):
+        task = load_task(name, robot=robot)
+        assert task.waypoints.shape == (4, load_description(robot).nq)
+        assert task.cycles == 3 and task.duration_s == pytest.approx(30.0)
+
+
+def test_a_waypoint_outside_the_robots_limits_names_the_file(tmp_path: Path) -> None:
+    """The UR10's elbow is limited to +-pi: a waypoint at 3.5 rad is refused, with the file and the field."""
+    path = _write(
+        tmp_path,
+        "waypoints: [[0, -1.5, 1.5, -1.5, -1.5, 0], [0, -1.5, 3.5, -1.5, -1.5, 0]]\nsegment_time_s: 2.5\n",
+    )
+    with pytest.raises(TaskError, match=r"task\.yaml.*waypoint 2 joint 3"):
+        load_task(path, robot="ur10")
+    with pytest.raises(TaskError, match="joint_names must be ur10's"):  # the Panda's task on the UR10
+        load_task(task_path("test_A"), robot="ur10")

@@ -9,6 +9,7 @@
 supervisor:
   ros__parameters:
     approach: static              # Approach 3 (t_s = stop_time.t_s_wc_s, v_r = zones.v_r_m_s)
+    robot: panda                  # the robot description: ssm_supervisor/data/robots/<robot> (docs/robots.md: capsules and r_v, limits); the paper's Panda
     solver: exact                 # Approaches 1, 4, 5: exact (fast, same optimum; 4 and 5 require it) | ipopt (paper's CasADi/IPOPT); unused by 2, 3
     timing:
       reaction_time_s: 0.05       # t_r: lab code flag_stop_server.py (docs/parameters.md "Supervisory controller")
@@ -27,7 +28,6 @@ supervisor:
       skeleton_age_allowance: true  # proposed (safety): the human may have moved for the skeleton age (README)
       valid_until_next_cycle: true  # proposed (safety): zones hold until the next cycle can stop the robot, ISO 13855 T (README); false: Table I
     capsules:
-      robot_radius_m: [0.125, 0.125, 0.125, 0.125]  # r_v base, upper arm, forearm, hand: lab code 2023 rv = 0.125
       head_radius_m: 0.16         # docs/parameters.md "Capsules" (lab code, 2024 radius mapping)
       trunk_radius_m: 0.15        # docs/parameters.md "Capsules"
       upper_arm_radius_m: 0.05    # docs/parameters.md "Capsules"

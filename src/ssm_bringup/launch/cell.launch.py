@@ -19,6 +19,7 @@ from ssm_bringup.cell import CellOptions, cell_nodes
 ARGUMENTS = {
     "approach": ("optimal", "optimal | linear_search | static | speed_scaling | pfl_scaling"),
     "solver": ("exact", "Approach 1's solver: exact | ipopt"),
+    "robot": ("panda", "panda | a robot with a layer in config/robots (ur10)"),
     "test": ("A", "A (Table III task, straight path) | B (Table IV task, around the table)"),
     "participant": ("7", "index in the 27-participant cohort"),
     "seed": ("0", "seed of the run"),
@@ -33,6 +34,7 @@ def _nodes(context):
     options = CellOptions(
         approach=value["approach"],
         solver=value["solver"],
+        robot=value["robot"],
         test=value["test"],
         participant=int(value["participant"]),
         seed=int(value["seed"]),

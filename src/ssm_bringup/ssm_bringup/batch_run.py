@@ -50,10 +50,11 @@ from panda_sim_bridge.sim_step import RobotSim
 from panda_sim_bridge.tasks import load_task
 from ssm_bringup.cell_loop import CONSTANT_CLOCK, CellLoop
 from ssm_bringup.clearance_probe import BODY, ClearanceProbe
-from ssm_bringup.config import config_path
+from ssm_bringup.config import config_path, robot_config_name
 from ssm_bringup.run_recorder import Recorder
 from ssm_supervisor.params import SupervisorParams, from_ros_parameters, load_params, parameter_specs
-from ssm_supervisor.robot_model import PandaModel
+from ssm_supervisor.robot_description import DEFAULT_ROBOT
+from ssm_supervisor.robot_model import RobotModel
 from ssm_supervisor.supervisor import Supervisor
 
 __all__ = [  # the run's names, and those of the modules it is assembled from (module docstring)
@@ -132,6 +133,7 @@ class RunSpec:
     # fused, with a per-keypoint bound in every skeleton
     cameras: int = 0
     max_time_s: float = 300.0
+    robot: str = DEFAULT_ROBOT  # the parameter files of this robot (``robot_config_name``)
     clearance_period_s: float = 0.01
     order: int = 0  # position of the run in the participant's session (1..5): reporting only
     bag_dir: str | None = None  # write a bag of the run there (None: no bag)
@@ -200,7 +202,11 @@ def supervisor_params(spec: RunSpec) -> SupervisorParams:
             return from_ros_parameters(dict(spec.parameters))
         except ValueError as exc:
             raise RunError(f"{spec.label}: {exc}") from exc
-    path = Path(spec.params_file) if spec.params_file else config_path(spec.approach_name)
+    path = (
+        Path(spec.params_file)
+        if spec.params_file
+        else config_path(robot_config_name(spec.approach_name, spec.robot))
+    )
     params = load_params(path)
     if not spec.overrides:
         return params
@@ -251,32 +257,32 @@ def make_source(spec: RunSpec) -> SyntheticSource:
 # ----- the run --------------------------------------------------------------------------------------------------
 @dataclass
 class _Shared:
-    """Per-process cache: the Pinocchio model (loading the URDF takes about 0.7 s)."""
+    """Per-process cache: the Pinocchio models (loading a URDF takes about 0.7 s)."""
 
     models: dict = field(default_factory=dict)
 
-    def model(self, friction: str) -> PandaModel:
-        if friction not in self.models:
-            self.models[friction] = PandaModel(friction=friction)
-        return self.models[friction]
+    def model(self, friction: str, robot: str) -> RobotModel:
+        if (friction, robot) not in self.models:
+            self.models[friction, robot] = RobotModel(robot, friction=friction)
+        return self.models[friction, robot]
 
 
 _SHARED = _Shared()
 
 
-def shared_model(friction: str) -> PandaModel:
-    """The process's PandaModel with that friction model, loaded once (``_Shared``)."""
-    return _SHARED.model(friction)
+def shared_model(friction: str, robot: str = DEFAULT_ROBOT) -> RobotModel:
+    """The process's RobotModel of ``robot`` with that friction model, loaded once (``_Shared``)."""
+    return _SHARED.model(friction, robot)
 
 
 def run_one(spec: RunSpec, metric_params: MetricParams | None = None) -> RunResult:
     """Run one cell to the end of its task (or ``spec.max_time_s``, or an arm error); see the module docstring."""
     wall0 = time.perf_counter()
     params = supervisor_params(spec)
-    model = shared_model(params.stop_time.friction)
+    model = shared_model(params.stop_time.friction, params.robot)
     supervisor = Supervisor(params, model=model)
     try:
-        task = load_task(spec.task)
+        task = load_task(spec.task, robot=model.description)
     except ValueError as exc:
         raise RunError(f"{spec.label}: {exc}") from exc
     sim = RobotSim(
@@ -291,8 +297,10 @@ def run_one(spec: RunSpec, metric_params: MetricParams | None = None) -> RunResu
     )
     source = make_source(spec)
     probe = ClearanceProbe(source, model, params, spec.clearance_period_s)
-    names = tuple(getattr(model, "capsule_names", ("base", "upper_arm", "forearm", "hand")))
-    rec = Recorder(names, params.approach, copy_joints=spec.mode != "kinematic")
+    names = tuple(model.capsule_names)
+    rec = Recorder(
+        names, params.approach, copy_joints=spec.mode != "kinematic", joint_names=model.joint_names
+    )
     loop = CellLoop(
         params,
         sim,
@@ -419,6 +427,8 @@ def _paper_row(metrics) -> dict[str, float]:
         "r_sz2_m": zone[1],
         "r_sz3_m": zone[2],
         "r_sz4_m": zone[3],
+        # every capsule of the robot (issue 25: the UR10 has 6), the mean of the per-capsule means
+        "r_sz_mean_m": float(np.mean(metrics.mean_zone_radius_m)) if len(metrics.mean_zone_radius_m) else math.nan,
         "T_TIME_s": metrics.t_time_s,
         "R_IDLE_pct": metrics.r_idle_pct,
         "C_ACT_WS_pct": metrics.c_act_ws_pct,
@@ -436,7 +446,7 @@ def _all_cycle_means(safety: SafetyTrace, start_s: float, end_s: float) -> dict:
     paper does not say over which cycles its per-run means are taken; the tables use the moving ones)."""
     keep = (safety.t_s >= start_s) & (safety.t_s <= end_s)
     if not keep.any():
-        return {"t_s_all_cycles_s": math.nan, "r_sz_all_cycles_m": [math.nan] * 4}
+        return {"t_s_all_cycles_s": math.nan, "r_sz_all_cycles_m": [math.nan] * len(safety.capsule_names)}
     return {
         "t_s_all_cycles_s": float(np.mean(safety.stop_time_s[keep])),
         "r_sz_all_cycles_m": np.mean(safety.zone_radius_m[keep], axis=0).tolist(),

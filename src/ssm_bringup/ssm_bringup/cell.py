@@ -36,6 +36,7 @@ class CellOptions:
 
     approach: str = "optimal"
     solver: str = "exact"
+    robot: str = "panda"  # the Panda, or a robot with a parameter layer in config/robots (``param_layers``)
     test: str = "A"
     participant: int = 7
     seed: int = 0
@@ -53,6 +54,11 @@ class CellOptions:
             raise CellOptionError(f"approach must be one of {APPROACHES}, got {self.approach!r}")
         if self.solver not in SOLVERS:
             raise CellOptionError(f"solver must be one of {SOLVERS}, got {self.solver!r}")
+        from ssm_bringup.config import cell_robots
+
+        robots = cell_robots()
+        if self.robot not in robots:
+            raise CellOptionError(f"robot must be one of {robots}, got {self.robot!r}")
         if self.test not in TESTS:
             raise CellOptionError(f"test must be one of {tuple(TESTS)}, got {self.test!r}")
         if self.participant < 0 or self.seed < 0:
@@ -109,7 +115,10 @@ def node_defaults(package: str, node: str) -> str:
 
 
 def approach_file(options: CellOptions) -> str:
-    return f"{options.approach}.yaml"
+    """The supervisor's complete parameter file of the run (``config.robot_config_name``)."""
+    from ssm_bringup.config import robot_config_name
+
+    return f"{robot_config_name(options.approach, options.robot)}.yaml"
 
 
 def supervisor_params_path(options: CellOptions) -> Path:

@@ -21,7 +21,7 @@ from ssm_supervisor.body_regions import capsule_limits
 from ssm_supervisor.capsules import HUMAN_CAPSULE_NAMES, human_capsules
 from ssm_supervisor.distances import closest_points
 from ssm_supervisor.params import SupervisorParams
-from ssm_supervisor.robot_model import PandaModel
+from ssm_supervisor.robot_model import RobotModel
 from ssm_supervisor.zones import endpoint_speed
 
 BODY = len(HUMAN_CAPSULE_NAMES)  # the supervisor's capsules (hands included), then the walker's surface
@@ -49,11 +49,11 @@ class ClearanceProbe:
     computed in vectorised chunks of ``chunk`` check instants (the instants are multiples of ``period_s``).
     """
 
-    def __init__(self, source: SyntheticSource, model: PandaModel, params: SupervisorParams, period_s: float):
+    def __init__(self, source: SyntheticSource, model: RobotModel, params: SupervisorParams, period_s: float):
         self.walkers = source.walkers
         self.model = model
         self.capsule_params = params.capsules
-        self.r_robot = np.asarray(params.capsules.robot_radius_m, dtype=float)
+        self.r_robot = np.asarray(model.capsule_radius_m, dtype=float)
         self.period_s = float(period_s)
         self.chunk = 200
         self.v_perm = permissible_speeds(params, model, HUMAN_CAPSULE_NAMES)  # (BODY,) or None
@@ -95,26 +95,27 @@ class ClearanceProbe:
         human capsule of every instant, of which the n diagonal blocks (same instant) are used.
         """
         n = len(ticks)
-        robot = np.concatenate([self.model.capsule_points(qi) for qi in q])  # (4n, 2, 3)
+        robot = np.concatenate([self.model.capsule_points(qi) for qi in q])  # (K n, 2, 3)
         six_out, surf_out = np.full(n, np.inf), np.full(n, np.inf)
         viol_out, ratio_out = np.full(n, np.inf), np.zeros(n)
-        speed = robot_speeds(self.model, q, dq)[:, :, None]  # (n, 4, 1)
+        speed = robot_speeds(self.model, q, dq)[:, :, None]  # (n, K, 1), K robot capsules
         idx = [divmod(int(round(t * dt_s / self.period_s)), self.chunk) for t in ticks]
         for p in range(len(self.walkers)):
             people = [self._chunk(c)[p] for c, _ in idx]
             segments = np.concatenate([people[i][0][r] for i, (_, r) in enumerate(idx)])  # (23n, 2, 3)
             usable = np.stack([people[i][2][r] for i, (_, r) in enumerate(idx)])  # (n, 23)
             radii = people[0][1]
-            d = closest_points(robot, segments).distance_m.reshape(n, 4, n, -1)
-            d = d[np.arange(n), :, np.arange(n), :]  # (n, 4, 23): each instant against itself
-            pair_gap = d - self.r_robot[None, :, None] - radii[None, None, :]  # (n, 4, 23)
+            k = self.r_robot.shape[0]
+            d = closest_points(robot, segments).distance_m.reshape(n, k, n, -1)
+            d = d[np.arange(n), :, np.arange(n), :]  # (n, K, 23): each instant against itself
+            pair_gap = d - self.r_robot[None, :, None] - radii[None, None, :]  # (n, K, 23)
             gap = np.where(usable[:, None, :], pair_gap, np.inf).min(axis=1)  # (n, 23)
-            body = np.where(usable[:, None, :BODY], pair_gap[:, :, :BODY], np.inf)  # (n, 4, BODY)
+            body = np.where(usable[:, None, :BODY], pair_gap[:, :, :BODY], np.inf)  # (n, K, BODY)
             six_out = np.minimum(six_out, gap[:, :BODY].min(axis=1))
             surf_out = np.minimum(surf_out, gap[:, BODY:].min(axis=1))
             flat = body.reshape(n, -1)
             pair_speed = np.broadcast_to(speed, body.shape).reshape(n, -1)
-            v_perm = None if self.v_perm is None else np.tile(self.v_perm, 4)
+            v_perm = None if self.v_perm is None else np.tile(self.v_perm, k)
             viol_out = np.minimum(viol_out, violation_gap_m(flat, pair_speed, v_perm))
             ratio_out = np.maximum(ratio_out, contact_speed_ratio(flat, pair_speed, v_perm))
         return ContactSample(six_out, surf_out, viol_out, ratio_out)

@@ -34,6 +34,20 @@ def config_dir() -> Path:
     return Path(__file__).resolve().parent.parent / "config"
 
 
+def cell_robots() -> tuple[str, ...]:
+    """The robots the cell, the study and the suites run: the Panda (the common layer's) and every robot
+    with a layer in config/robots (``param_layers``)."""
+    from ssm_bringup.param_layers import robot_names
+
+    return ("panda", *robot_names(config_dir()))
+
+
+def robot_config_name(approach: str, robot: str = "panda") -> str:
+    """The complete parameter file's name of ``approach`` on ``robot``: ``<approach>`` for the Panda (the
+    common layer's robot), ``<robot>/<approach>`` for a robot with a layer in ``config/robots``."""
+    return approach if robot == "panda" else f"{robot}/{approach}"
+
+
 def config_path(name: str) -> Path:
     """Path of the parameter file ``name`` (e.g. "optimal.yaml", or an approach name: "optimal", whose
     complete file ``<approach>.yaml`` is generated from its layers, ``param_layers``)."""

@@ -196,7 +196,7 @@ def run_cell(
     procs = ProcessSet(out_dir / "logs", cell_environment(domain, out_dir / "logs"))
     config = config_dir()
     say = print if progress else (lambda *a, **k: None)
-    say(f"ssm-cell: domain {domain}, {options.approach} / test {options.test} / participant {options.participant},"
+    say(f"ssm-cell: domain {domain}, {options.robot} / {options.approach} / test {options.test} / participant {options.participant},"
         f" rate {options.rate:g}; logs in {out_dir / 'logs'}")  # fmt: skip
     watcher = Watcher(domain)
     report = CellReport(EXIT_OK, out_dir, bag_dir, "")
@@ -296,6 +296,7 @@ def parser() -> argparse.ArgumentParser:
         s = sub.add_parser(name, help=text, description=text)
         s.add_argument("--approach", choices=APPROACHES, default="optimal")
         s.add_argument("--solver", choices=("exact", "ipopt"), default="exact", help="Approach 1's solver")
+        s.add_argument("--robot", default="panda", help="panda, or a robot of config/robots (ur10)")
         s.add_argument("--test", choices=tuple(TESTS), default="A")
         s.add_argument("--participant", type=int, default=7, help="index in the 27-participant cohort")
         s.add_argument("--seed", type=int, default=0)
@@ -333,8 +334,9 @@ def main(argv: list[str] | None = None) -> int:
     _stop_on_signals()
     try:
         options = CellOptions(
-            approach=args.approach, solver=args.solver, test=args.test, participant=args.participant,
-            seed=args.seed, rate=args.rate, mode=args.mode, human=args.human, human_file=args.human_file,
+            approach=args.approach, solver=args.solver, robot=args.robot, test=args.test,
+            participant=args.participant, seed=args.seed, rate=args.rate, mode=args.mode, human=args.human,
+            human_file=args.human_file,
         )  # fmt: skip
     except CellOptionError as exc:
         print(f"ssm-cell: {exc}", file=sys.stderr)

@@ -1,14 +1,16 @@
 """The supervisor's parameter files as layers: what all approaches share, and what each holds on its own.
 
-``config/supervisor_common.yaml`` holds every value the approaches share, each with its source in a comment;
-``config/approaches/<approach>.yaml`` only the approach's own keys (``approach``, and anything it changes).
+``config/supervisor_common.yaml`` holds every value the approaches share, each with its source in a comment
+(for the paper's robot, the Panda); ``config/robots/<robot>.yaml`` what differs for another robot (``robot``,
+its t_s,wc, ...); ``config/approaches/<approach>.yaml`` only the approach's own keys (``approach``, and
+anything it changes).
 A complete parameter set is the layers merged in order, a later layer overriding an earlier one key by key
 (as ROS 2 merges several ``--params-file``). Every key of every layer must be a supervisor parameter (a
 typo is an error naming its file); the merge is then validated as one set (``ssm_supervisor.params``:
 every parameter given, unknown ones refused).
 
 ``ros2 run ssm_supervisor supervisor --ros-args --params-file X.yaml`` takes one complete file: the packaged
-``config/<approach>.yaml`` files are generated from the layers (``complete_text``; ``ssm-params --all``,
+``config/<approach>.yaml`` (the Panda) and ``config/<robot>/<approach>.yaml`` files are generated from the layers (``complete_text``; ``ssm-params --all``,
 ``make params``) and a test checks that each equals its layers' merge, so no number has a second home. The
 text merge keeps every comment (the sources, and the parameters' help text, ``params.parameter_notes``):
 the complete file is the first layer's body with each overridden line replaced by the later layer's line,
@@ -32,6 +34,7 @@ from ssm_common.node_params import ParameterError, file_values, flatten
 NODE_NAME = "supervisor"
 COMMON_FILE = "supervisor_common.yaml"
 APPROACH_FOLDER = "approaches"
+ROBOT_FOLDER = "robots"
 _INDENT = 4  # of a top-level parameter: "supervisor:" / "  ros__parameters:" / "    key: value"
 _KEY = re.compile(r"^(?P<indent> *)(?P<key>[A-Za-z_][\w]*):(?P<rest>.*)$")
 
@@ -202,13 +205,30 @@ def complete_text(
     return text
 
 
-def approach_layers(config: Path, approach: str) -> tuple[Path, Path]:
-    """(common file, approach file) of ``approach`` in the config folder ``config``."""
+def approach_layers(config: Path, approach: str, robot: str | None = None) -> tuple[Path, ...]:
+    """(common file, [robot file,] approach file) of ``approach`` (on ``robot``: None is the common file's)
+    in the config folder ``config``."""
     path = config / APPROACH_FOLDER / f"{approach}.yaml"
     if not path.is_file():
         known = ", ".join(approach_names(config)) or "none"
         raise ParameterError(f"no approach file {path} (approaches: {known})")
-    return config / COMMON_FILE, path
+    if robot is None:
+        return config / COMMON_FILE, path
+    robot_file = config / ROBOT_FOLDER / f"{robot}.yaml"
+    if not robot_file.is_file():
+        known = ", ".join(robot_names(config)) or "none"
+        raise ParameterError(f"no robot parameter file {robot_file} (robots: {known})")
+    return config / COMMON_FILE, robot_file, path
+
+
+def robot_names(config: Path) -> tuple[str, ...]:
+    """The robots with a parameter layer in ``config/robots`` (besides the common file's), sorted."""
+    return tuple(sorted(p.stem for p in (config / ROBOT_FOLDER).glob("*.yaml")))
+
+
+def complete_file(config: Path, approach: str, robot: str | None = None) -> Path:
+    """Where the complete file of ``approach`` on ``robot`` is: ``<approach>.yaml``, ``<robot>/<approach>.yaml``."""
+    return config / (f"{approach}.yaml" if robot is None else f"{robot}/{approach}.yaml")
 
 
 def approach_names(config: Path) -> tuple[str, ...]:
@@ -216,22 +236,30 @@ def approach_names(config: Path) -> tuple[str, ...]:
     return tuple(sorted(p.stem for p in (config / APPROACH_FOLDER).glob("*.yaml")))
 
 
-def approach_text(config: Path, approach: str) -> str:
-    """The complete file ``config/<approach>.yaml`` as generated from its two layers."""
+def approach_text(config: Path, approach: str, robot: str | None = None) -> str:
+    """The complete file of ``approach`` (on ``robot``) as generated from its layers."""
+    layers = approach_layers(config, approach, robot)
     return complete_text(
-        approach_layers(config, approach),
-        generated_from=f"{COMMON_FILE} and {APPROACH_FOLDER}/{approach}.yaml",
-        file_name=f"{approach}.yaml",
+        layers,
+        generated_from=" and ".join(str(p.relative_to(config)) for p in layers),
+        file_name=str(complete_file(config, approach, robot).relative_to(config)),
     )
+
+
+def complete_files(config: Path) -> list[tuple[str, str | None]]:
+    """(approach, robot) of every complete file: each approach on the common file's robot and on each
+    robot of ``config/robots``."""
+    return [(a, r) for r in (None, *robot_names(config)) for a in approach_names(config)]
 
 
 def stale_complete_files(config: Path) -> dict[str, str]:
     """{file name: reason} of the complete files in ``config`` that differ from their layers' merge."""
     stale = {}
-    for approach in approach_names(config):
-        path = config / f"{approach}.yaml"
+    for approach, robot in complete_files(config):
+        path = complete_file(config, approach, robot)
+        name = str(path.relative_to(config))
         if not path.is_file():
-            stale[path.name] = "missing"
-        elif path.read_text(encoding="utf-8") != approach_text(config, approach):
-            stale[path.name] = "differs from its layers"
+            stale[name] = "missing"
+        elif path.read_text(encoding="utf-8") != approach_text(config, approach, robot):
+            stale[name] = "differs from its layers"
     return stale

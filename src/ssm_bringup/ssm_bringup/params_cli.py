@@ -2,8 +2,9 @@
 
     ssm-params optimal                          # the complete file of an approach, on stdout
     ssm-params static -o static_full.yaml       # ... into a file
+    ssm-params optimal --robot ur10             # ... on another robot (config/robots/ur10.yaml in between)
     ssm-params --layers my_common.yaml my_approach.yaml -o mine.yaml   # layers of one's own, later overriding
-    ssm-params --all                            # regenerate config/<approach>.yaml for every approaches/*.yaml
+    ssm-params --all                            # regenerate config/<approach>.yaml, config/<robot>/<approach>.yaml
     ssm-params --check                          # exit 1 naming the complete files that differ from their layers
 
 The result is what ``ros2 run ssm_supervisor supervisor --ros-args --params-file X.yaml`` takes. A missing
@@ -20,8 +21,9 @@ from pathlib import Path
 
 from ssm_bringup.param_layers import (
     approach_layers,
-    approach_names,
     approach_text,
+    complete_file,
+    complete_files,
     complete_text,
     stale_complete_files,
 )
@@ -36,6 +38,7 @@ def source_config_dir() -> Path:
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="ssm-params", description=__doc__.split("\n\n")[0])
     p.add_argument("approach", nargs="?", help="an approach with a file in config/approaches (e.g. optimal)")
+    p.add_argument("--robot", default=None, help="a robot with a layer in config/robots (default: the Panda)")
     p.add_argument("--layers", nargs="+", metavar="FILE", help="parameter files to merge, later overriding")
     p.add_argument("-o", "--output", help="write the complete file here (default: stdout)")
     p.add_argument("--all", action="store_true", help="regenerate config/<approach>.yaml for every approach")
@@ -53,17 +56,19 @@ def run(argv: Sequence[str] | None = None) -> int:
             print(f"ssm-params: {config / name}: {reason} (run make params)", file=sys.stderr)
         return 1 if stale else 0
     if args.all:
-        for approach in approach_names(config):
-            (config / f"{approach}.yaml").write_text(approach_text(config, approach), encoding="utf-8")
-            print(f"ssm-params: wrote {config / f'{approach}.yaml'}")
+        for approach, robot in complete_files(config):
+            path = complete_file(config, approach, robot)
+            path.parent.mkdir(exist_ok=True)
+            path.write_text(approach_text(config, approach, robot), encoding="utf-8")
+            print(f"ssm-params: wrote {path}")
         return 0
     if bool(args.approach) == bool(args.layers):
         raise ParameterError("give an approach or --layers FILE ... (ssm-params --help)")
     if args.layers:
         text = complete_text(args.layers, file_name=Path(args.output).name if args.output else "X.yaml")
     else:
-        approach_layers(config, args.approach)  # a clear error for an unknown approach
-        text = approach_text(config, args.approach)
+        approach_layers(config, args.approach, args.robot)  # a clear error for an unknown approach or robot
+        text = approach_text(config, args.approach, args.robot)
     if args.output:
         Path(args.output).write_text(text, encoding="utf-8")
     else:

@@ -94,6 +94,7 @@ class Recorder:
     capsule_names: tuple[str, ...]
     approach: str
     copy_joints: bool
+    joint_names: tuple[str, ...] = ()  # the robot's (``RobotModel.joint_names``); () = joint1..n
     q: list = field(default_factory=list)
     dq: list = field(default_factory=list)
     safety: dict = field(default_factory=lambda: _columns(SafetyTrace, _NOT_RECORDED))
@@ -148,9 +149,10 @@ class Recorder:
         n = len(self.q)
         joints = JointTrace(
             t_s=np.arange(n) * dt_s,
-            position=np.asarray(self.q, dtype=float).reshape(n, 7),
-            velocity=np.asarray(self.dq, dtype=float).reshape(n, 7),
-            names=tuple(f"panda_joint{i}" for i in range(1, 8)),
+            position=np.asarray(self.q, dtype=float).reshape(n, -1),
+            velocity=np.asarray(self.dq, dtype=float).reshape(n, -1),
+            names=self.joint_names
+            or tuple(f"joint{i + 1}" for i in range(np.shape(self.q[0])[0] if n else 0)),
         )
         cycles = len(self.safety["t_s"])
         safety = SafetyTrace(

@@ -23,7 +23,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ssm_bringup.batch_runner import BACKENDS, BatchError, BatchInterrupted, clock_text, run_batch
-from ssm_bringup.config import ConfigError
+from ssm_bringup.config import ConfigError, cell_robots
 from ssm_bringup.safety_scenarios import FAMILIES
 from ssm_bringup.safety_suite import (
     APPROACHES,
@@ -35,14 +35,19 @@ from ssm_bringup.safety_suite import (
 )
 from ssm_bringup.study import available_cores
 from ssm_bringup.study_results import json_safe
+from ssm_supervisor.robot_description import DEFAULT_ROBOT
 
 SCHEMA = "ssm_bringup/safety/1"
 
 
-def plan(episodes: int, seed: int, approaches: Sequence[str], families: Sequence[str]) -> list[EpisodeSpec]:
-    """Every episode of the suite (module docstring), approach by approach."""
+def plan(
+    episodes: int, seed: int, approaches: Sequence[str], families: Sequence[str], robot: str = DEFAULT_ROBOT
+) -> list[EpisodeSpec]:
+    """Every episode of the suite (module docstring), approach by approach, on ``robot``."""
     f = len(families)
-    return [EpisodeSpec(families[i % f], a, seed + i // f) for a in approaches for i in range(episodes)]
+    return [
+        EpisodeSpec(families[i % f], a, seed + i // f, robot) for a in approaches for i in range(episodes)
+    ]
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -80,6 +85,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--out", default="build/bench/safety.json", help="output JSON (default build/bench/safety.json)"
     )
+    p.add_argument(
+        "--robot", default=DEFAULT_ROBOT, help="panda, or a robot with a layer in ssm_bringup config/robots"
+    )
     p.add_argument("--replay", metavar="FAMILY:APPROACH:SEED", help="print one episode's timeline and exit")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     return p
@@ -94,14 +102,16 @@ def _check(args, parser: argparse.ArgumentParser) -> None:
     unknown = [f for f in args.families if f not in FAMILIES]
     if unknown:
         parser.error(f"unknown families {unknown}; known: {', '.join(FAMILIES)}")
+    if args.robot not in cell_robots():
+        parser.error(f"--robot must be one of {cell_robots()}, got {args.robot!r}")
     for a in args.approaches:
         try:
-            approach_params(a)
+            approach_params(a, args.robot)
         except (ConfigError, ValueError, OSError) as exc:
             parser.error(f"approach {a!r}: {exc}")
 
 
-def _parse_replay(text: str, parser) -> EpisodeSpec:
+def _parse_replay(text: str, parser, robot: str = DEFAULT_ROBOT) -> EpisodeSpec:
     parts = text.split(":")
     if len(parts) != 3:
         parser.error(f"--replay needs FAMILY:APPROACH:SEED, got {text!r}")
@@ -109,8 +119,8 @@ def _parse_replay(text: str, parser) -> EpisodeSpec:
     if family not in FAMILIES:
         parser.error(f"unknown family {family!r}; known: {', '.join(FAMILIES)}")
     try:
-        approach_params(approach)
-        return EpisodeSpec(family, approach, int(seed))
+        approach_params(approach, robot)
+        return EpisodeSpec(family, approach, int(seed), robot)
     except ValueError:
         parser.error(f"--replay: the seed must be an integer, got {seed!r}")
     except (ConfigError, OSError) as exc:
@@ -234,10 +244,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
     if args.replay:
-        return replay(_parse_replay(args.replay, parser))
+        return replay(_parse_replay(args.replay, parser, args.robot))
     _check(args, parser)
     jobs = args.jobs or available_cores()
-    specs = plan(args.episodes, args.seed, args.approaches, args.families)
+    specs = plan(args.episodes, args.seed, args.approaches, args.families, args.robot)
     load_before = os.getloadavg()
     start = time.perf_counter()
     try:

@@ -44,6 +44,7 @@ from ssm_bringup.safety_body import (
     upper_body_axes,
 )
 from ssm_supervisor.keypoints import KEYPOINT_INDEX
+from ssm_supervisor.robot_description import DEFAULT_ROBOT
 
 DATA_FILE = Path(__file__).parent / "data" / "safety.yaml"
 FAMILIES: tuple[str, ...] = (
@@ -266,23 +267,31 @@ def _ray_to_table(start_xy, direction_xy, table, stand_off_m: float) -> float:
 
 
 class _World:
-    """The robot's nominal capsules along the tasks (for aim points), loaded once per process."""
+    """The robot's nominal capsules along its tasks (for aim points), loaded once per process and robot;
+    ``scenario`` chooses the robot (``use``) before it builds an episode."""
 
     def __init__(self):
         self._tasks: dict = {}
-        self._model = None
+        self.robot = DEFAULT_ROBOT
 
-    def capsule_points(self, task_name: str, s: float) -> np.ndarray:
-        """Robot capsule end points (4, 2, 3) [m] at nominal time s of the task."""
-        from panda_sim_bridge.tasks import load_task
+    def use(self, robot: str) -> None:
+        self.robot = robot
+
+    @property
+    def model(self):
         from ssm_bringup.batch_run import shared_model
 
-        if task_name not in self._tasks:
-            self._tasks[task_name] = load_task(task_name)
-        task = self._tasks[task_name]
-        if self._model is None:
-            self._model = shared_model("none")
-        return self._model.capsule_points(task.state(min(max(s, 0.0), task.duration_s))[0])
+        return shared_model("none", self.robot)
+
+    def capsule_points(self, task_name: str, s: float) -> np.ndarray:
+        """Robot capsule end points (K, 2, 3) [m] at nominal time s of the robot's task."""
+        from panda_sim_bridge.tasks import load_task
+
+        key = (self.robot, task_name)
+        if key not in self._tasks:
+            self._tasks[key] = load_task(task_name, robot=self.robot)
+        task = self._tasks[key]
+        return self.model.capsule_points(task.state(min(max(s, 0.0), task.duration_s))[0])
 
 
 _WORLD = _World()
@@ -396,7 +405,8 @@ def _clear_of_robot(p: PersonMotion, task: str, s0: float, cfg: dict) -> PersonM
     from ssm_supervisor.distances import closest_points
 
     robot = _WORLD.capsule_points(task, s0)
-    need = float(cfg["motion"]["standing_clearance_m"]) + 0.125 + 0.16  # r_v + the largest human radius
+    r_v = float(np.max(_WORLD.model.capsule_radius_m))
+    need = float(cfg["motion"]["standing_clearance_m"]) + r_v + 0.16  # r_v + the largest human radius
     h = np.array([math.cos(p.heading_rad), math.sin(p.heading_rad)])
     for _ in range(40):
         seg = true_capsules(*p.keypoints(np.array([0.0]), cfg))[0]
@@ -554,11 +564,13 @@ _BUILDERS = {
 }
 
 
-def scenario(family: str, seed: int, cfg: dict | None = None) -> Scenario:
-    """The episode of ``family`` with ``seed`` (module docstring), its motions governed to the speed limits."""
+def scenario(family: str, seed: int, cfg: dict | None = None, robot: str = DEFAULT_ROBOT) -> Scenario:
+    """The episode of ``family`` with ``seed`` around ``robot`` along its own tasks (module docstring), its
+    motions governed to the speed limits."""
     if family not in _BUILDERS:
         raise ScenarioError(f"unknown family {family!r}; families: {', '.join(FAMILIES)}")
     cfg = cfg or load_safety_config()
+    _WORLD.use(robot)
     rng = np.random.default_rng([zlib.crc32(family.encode()), int(seed)])
     sc = _BUILDERS[family](rng, cfg, cfg["families"][family], int(seed))
     people = tuple(govern(p, sc.duration_s, cfg) for p in sc.people)

@@ -16,7 +16,7 @@ Contact (issue 13): the TRUE body overlapping a robot capsule while any joint mo
 ``check.contact_speed_rad_s`` (1e-3 rad/s), checked every ``check.period_s`` (5 ms) of cell time. The true
 body = the supervisor's six capsules from the true keypoints (radii of the approach's parameter file) plus
 the two hands (wrist -> tip, radius ``capsules.hand_radius_m`` if the supervisor has it, else
-``body.hand_radius_m``); robot capsules from ``PandaModel.capsule_points`` with r_v of the parameter file.
+``body.hand_radius_m``); robot capsules from ``RobotModel.capsule_points`` with r_v of the robot description.
 Clearance = axis distance - r_robot - r_human (``ssm_supervisor.distances.closest_points``).
 """
 
@@ -45,7 +45,7 @@ from panda_sim_bridge.tasks import load_task
 from ssm_bringup.batch_run import CONSTANT_CLOCK, CellLoop, Recorder, shared_model
 from ssm_bringup.cell_loop import ContactSample
 from ssm_bringup.clearance_probe import permissible_speeds, robot_speeds
-from ssm_bringup.config import config_path
+from ssm_bringup.config import config_path, robot_config_name
 from ssm_bringup.safety_body import TRUE_CAPSULE_NAMES, true_capsule_radii, true_capsules
 from ssm_bringup.safety_scenarios import Scenario, load_safety_config, scenario
 from ssm_bringup.study_plan import load_design
@@ -54,6 +54,7 @@ from ssm_supervisor.distances import closest_points
 from ssm_supervisor.keypoints import KEYPOINT_INDEX, NUM_KEYPOINTS
 from ssm_supervisor.params import PAPER_CHECK, SupervisorParams, load_params, with_values
 from ssm_supervisor.reference import ReferenceWindow
+from ssm_supervisor.robot_description import DEFAULT_ROBOT
 from ssm_supervisor.supervisor import StepOutput, Supervisor
 
 APPROACHES: tuple[str, ...] = (
@@ -69,25 +70,28 @@ APPROACHES: tuple[str, ...] = (
 PAPER_VARIANT = "+paper"  # "optimal+paper": the approach with the paper's check (params.PAPER_CHECK)
 
 
-def approach_params(name: str) -> SupervisorParams:
-    """The supervisor parameters of an approach by name (``config/<name>.yaml``); with the suffix ``+paper``
-    the same file with the paper's check (``ssm_supervisor.params.PAPER_CHECK``), to see what it misses."""
+def approach_params(name: str, robot: str = DEFAULT_ROBOT) -> SupervisorParams:
+    """The supervisor parameters of an approach by name on ``robot`` (``config/<name>.yaml``, or
+    ``config/<robot>/<name>.yaml``); with the suffix ``+paper`` the same file with the paper's check
+    (``ssm_supervisor.params.PAPER_CHECK``), to see what it misses."""
     base = name.removesuffix(PAPER_VARIANT)
-    params = load_params(config_path(f"{base}.yaml"))
+    params = load_params(config_path(f"{robot_config_name(base, robot)}.yaml"))
     return with_values(params, PAPER_CHECK) if name.endswith(PAPER_VARIANT) else params
 
 
 @dataclass(frozen=True)
 class EpisodeSpec:
-    """One episode: reproducible from these three alone."""
+    """One episode: reproducible from these alone (the robot: the Panda unless given)."""
 
     family: str
     approach: str
     seed: int
+    robot: str = DEFAULT_ROBOT
 
     @property
     def label(self) -> str:
-        return f"{self.family}:{self.approach}:{self.seed}"
+        base = f"{self.family}:{self.approach}:{self.seed}"
+        return base if self.robot == DEFAULT_ROBOT else f"{base}@{self.robot}"
 
 
 # ----- the people's skeletons ------------------------------------------------------------------------------
@@ -215,7 +219,7 @@ class TrueBodyProbe:
         hand_r = getattr(params.capsules, "hand_radius_m", None)
         hand_r = float(cfg["body"]["hand_radius_m"] if hand_r is None else hand_r)
         self.radii = true_capsule_radii(params.capsules, hand_r)
-        self.r_robot = np.asarray(params.capsules.robot_radius_m, dtype=float)
+        self.r_robot = np.asarray(model.capsule_radius_m, dtype=float)
         self.v_perm = permissible_speeds(params, model, TRUE_CAPSULE_NAMES)  # (8,) or None (Approaches 1-4)
         self.pair_t: list[float] = []
         self.pair: list[tuple[int, int, int]] = []  # (robot capsule, human capsule, person index)
@@ -231,8 +235,9 @@ class TrueBodyProbe:
         )
         hum = self.segments[idx]  # (n, P, 8, 2, 3)
         people, caps = hum.shape[1], hum.shape[2]
-        d = closest_points(robot, hum.reshape(-1, 2, 3)).distance_m.reshape(n, 4, n, people * caps)
-        d = d[np.arange(n), :, np.arange(n), :]  # (n, 4, P * 8)
+        k = self.r_robot.shape[0]
+        d = closest_points(robot, hum.reshape(-1, 2, 3)).distance_m.reshape(n, k, n, people * caps)
+        d = d[np.arange(n), :, np.arange(n), :]  # (n, K, P * 8)
         gap = d - self.r_robot[None, :, None] - np.tile(self.radii, people)[None, None, :]
         flat = gap.reshape(n, -1)
         best = flat.argmin(axis=1)
@@ -240,9 +245,9 @@ class TrueBodyProbe:
             k, j = divmod(int(best[i]), people * caps)
             self.pair_t.append(ticks[i] * dt_s)
             self.pair.append((k, j % caps, j // caps))
-        six = gap.reshape(n, 4, people, caps)[..., :6].reshape(n, -1).min(axis=1)
-        speed = np.repeat(robot_speeds(self.model, q, dq), people * caps, axis=1)  # (n, 4 P 8), as ``flat``
-        v_perm = None if self.v_perm is None else np.tile(self.v_perm, 4 * people)
+        six = gap.reshape(n, k, people, caps)[..., :6].reshape(n, -1).min(axis=1)
+        speed = np.repeat(robot_speeds(self.model, q, dq), people * caps, axis=1)  # (n, K P 8), as ``flat``
+        v_perm = None if self.v_perm is None else np.tile(self.v_perm, k * people)
         return ContactSample(
             flat.min(axis=1),
             six,
@@ -295,7 +300,7 @@ def prime_supervisor(supervisor: Supervisor, q_rad: np.ndarray, params: Supervis
         inputs = CycleInputs(
             t0_s=t0,
             q_rad=np.array(q_rad),
-            dq_rad_s=np.zeros(7),
+            dq_rad_s=np.zeros_like(np.asarray(q_rad, dtype=float)),
             joint_state_stamp_s=t0,
             keypoints_m=kp,
             confidence=conf,
@@ -320,6 +325,7 @@ def run_episode(spec: EpisodeSpec, keep_timeline: bool = False) -> dict:
             "family": spec.family,
             "approach": spec.approach,
             "seed": spec.seed,
+            "robot": spec.robot,
             "crash": traceback.format_exc(),
         }
     out["wall_s"] = time.perf_counter() - wall0
@@ -329,16 +335,16 @@ def run_episode(spec: EpisodeSpec, keep_timeline: bool = False) -> dict:
 
 def _run(spec: EpisodeSpec, keep_timeline: bool) -> dict:
     cfg = load_safety_config()
-    sc = scenario(spec.family, spec.seed, cfg)
-    params = approach_params(spec.approach)
+    sc = scenario(spec.family, spec.seed, cfg, spec.robot)
+    params = approach_params(spec.approach, spec.robot)
     if sc.camera and not int(cfg["camera"].get("cameras", 0)):  # one camera without bounds: Z_d in xi,
         # as the study's camera runs (study.yaml); with the rig the capsules grow by the keypoint bounds
         z_d = float(load_design().run["camera_position_uncertainty_m"])
         params = with_values(params, {"zones.xi_m": params.zones.xi_m + z_d})
-    model = shared_model(params.stop_time.friction)
+    model = shared_model(params.stop_time.friction, params.robot)
     supervisor = Supervisor(params, model=model)
     sim = RobotSim(
-        load_task(sc.task),
+        load_task(sc.task, robot=model.description),
         mode="kinematic",
         executor_config=ExecutorConfig(
             stop_time_wc_s=params.stop_time.t_s_wc_s,
@@ -354,7 +360,7 @@ def _run(spec: EpisodeSpec, keep_timeline: bool) -> dict:
     source = ScriptedSource(sc, cfg)
     probe = TrueBodyProbe(sc, cfg, model, params)
     names = tuple(model.capsule_names)
-    rec = _TimelineRecorder(names, params.approach, copy_joints=False, sim=sim)
+    rec = _TimelineRecorder(names, params.approach, copy_joints=False, joint_names=model.joint_names, sim=sim)
     loop = CellLoop(
         params, sim, supervisor, source, probe, rec, check_period_s=probe.period_s, max_time_s=sc.duration_s
     )
@@ -364,7 +370,7 @@ def _run(spec: EpisodeSpec, keep_timeline: bool) -> dict:
 
 def _summary(spec, sc, cfg, sim, loop, rec, probe, names, keep_timeline) -> dict:
     """Contacts, clearances, faults and stops of one episode (module docstring)."""
-    dq = np.asarray(rec.dq, dtype=float).reshape(-1, 7)
+    dq = np.asarray(rec.dq, dtype=float).reshape(-1, sim.limits.nq)
     t = np.asarray(rec.clear_t, dtype=float)
     gap = np.asarray(rec.clear_m, dtype=float)
     six = np.asarray(rec.surface_m, dtype=float)
@@ -381,6 +387,7 @@ def _summary(spec, sc, cfg, sim, loop, rec, probe, names, keep_timeline) -> dict
         "family": spec.family,
         "approach": spec.approach,
         "seed": spec.seed,
+        "robot": spec.robot,
         "task": sc.task,
         "start_s": sc.start_s,
         "running_start": sc.running,

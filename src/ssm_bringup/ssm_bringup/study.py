@@ -227,6 +227,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--params-dir", default=None, help="folder with optimal/linear_search/static.yaml")
     p.add_argument(
+        "--robot",
+        default="panda",
+        help="the robot: panda (the paper's), or one with a layer in ssm_bringup config/robots (ur10); its "
+        "own tasks test_A and test_B (docs/robots.md)",
+    )
+    p.add_argument(
         "--set",
         dest="overrides",
         action="append",
@@ -288,6 +294,7 @@ def options_from_args(args: argparse.Namespace, design: StudyDesign) -> PlanOpti
         cameras=args.cameras,
         max_time_s=args.max_time,
         bag_root=str(Path(args.out) / "bags") if args.bags else None,
+        robot=args.robot,
     )
 
 
@@ -356,12 +363,15 @@ def _design_dict(design: StudyDesign, options: PlanOptions, tests: dict) -> dict
         "order_seed": design.order_seed,
         "start_seed": design.start_seed,
         "start": design.start,
+        "robot": options.robot,
         "tests": {
             t: {
                 "task": per_test(options.task_files, t, design.tests[t].task),
                 "path": per_test(options.path_names, t, design.tests[t].path),
                 "path_file": options.path_file,
-                "nominal_s": load_task(per_test(options.task_files, t, design.tests[t].task)).duration_s,
+                "nominal_s": load_task(
+                    per_test(options.task_files, t, design.tests[t].task), robot=options.robot
+                ).duration_s,
                 "path_min_distance_to_base_m": path_min_distance_to_base_m(
                     per_test(options.path_names, t, design.tests[t].path), options.path_file
                 ),

@@ -22,6 +22,7 @@ import yaml
 
 from human_tracker.paths import load_floor_plan
 from ssm_bringup.batch_run import APPROACH_NAMES, RunSpec, supervisor_params
+from ssm_bringup.config import cell_robots
 
 DATA_FILE = Path(__file__).parent / "data" / "study.yaml"
 START_MODES = ("per_run", "participant")
@@ -114,6 +115,7 @@ class PlanOptions:
     cameras: int | None = None  # None: the design's run.cameras
     max_time_s: float | None = None
     bag_root: str | None = None  # write one bag per run below this folder
+    robot: str = "panda"  # the robot (its parameter files ``config/<robot>/``, its tasks in its description)
 
 
 def path_min_distance_to_base_m(path_name: str, path_file: str | None = None) -> float:
@@ -150,6 +152,8 @@ def plan_runs(design: StudyDesign, options: PlanOptions) -> list[RunSpec]:
         raise StudyPlanError(
             f"no run: the tests {list(options.tests)} have none of the approaches {options.approaches}"
         )
+    if options.robot not in cell_robots():
+        raise StudyPlanError(f"robot must be one of {cell_robots()}, got {options.robot!r}")
     run = design.run
     camera = bool(run.get("camera", False) if options.camera is None else options.camera)
     cameras = int(run.get("cameras", 0) if options.cameras is None else options.cameras)
@@ -172,6 +176,7 @@ def plan_runs(design: StudyDesign, options: PlanOptions) -> list[RunSpec]:
         cameras=cameras,
         max_time_s=float(options.max_time_s or run.get("max_time_s", 300.0)),
         clearance_period_s=float(run.get("clearance_period_s", 0.01)),
+        robot=options.robot,
     )
     specs = []
     for p in range(int(options.participants)):
@@ -217,7 +222,7 @@ def resolve_parameters(specs: list[RunSpec]) -> list[RunSpec]:
     cache: dict[tuple, tuple] = {}
     out = []
     for s in specs:
-        key = (s.approach, s.params_file, s.overrides)
+        key = (s.approach, s.robot, s.params_file, s.overrides)
         if key not in cache:
             flat = supervisor_params(s).to_ros_parameters()
             cache[key] = tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in flat.items()))

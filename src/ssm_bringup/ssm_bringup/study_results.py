@@ -32,6 +32,7 @@ import numpy as np
 from fluency_logger.statistics import PAPER_PAIRS_TEST_A, compare, describe, shapiro_wilk
 from ssm_bringup.batch_run import C_ACT_WS_OF_HUMAN, PAPER_METRICS, RunResult
 from ssm_supervisor.params import from_ros_parameters
+from ssm_supervisor.robot_description import load_description
 from ssm_supervisor.zones import size_zones
 
 PAPER_RESULTS_FILE = Path(__file__).parent / "data" / "paper_results.json"
@@ -250,10 +251,7 @@ def safety_summary(runs: Sequence[RunResult], test: str, approaches: Sequence[in
             "adjusted_stops": sum(int(r.counts["adjusted_stops"]) for r in rs),
             "errors": [r.error for r in rs if r.error],
             "t_s_all_cycles_s": _mean([r.diagnostics.get("t_s_all_cycles_s") for r in rs]),
-            "r_sz_all_cycles_m": [
-                _mean([r.diagnostics.get("r_sz_all_cycles_m", [math.nan] * 4)[k] for r in rs])
-                for k in range(4)
-            ],
+            "r_sz_all_cycles_m": _column_means([r.diagnostics.get("r_sz_all_cycles_m") or [] for r in rs]),
         }
     return out
 
@@ -261,6 +259,12 @@ def safety_summary(runs: Sequence[RunResult], test: str, approaches: Sequence[in
 def _violations(r: RunResult) -> int:
     """A run's violations (``fluency_logger.contact_rule``); its contacts for results older than issue 23."""
     return int(r.safety.get("violations", r.safety["contacts"]))
+
+
+def _column_means(rows: list) -> list[float]:
+    """Per column (a robot capsule: as many as the robot has), the mean of the finite values."""
+    width = max((len(row) for row in rows), default=0)
+    return [_mean([row[k] for row in rows if len(row) > k]) for k in range(width)]
 
 
 def _mean(values) -> float:
@@ -276,7 +280,8 @@ def static_radius_m(parameters: Mapping | None) -> float:
         return 1.745
     p = from_ros_parameters(dict(parameters))
     t_wc = p.stop_time.t_s_wc_s
-    zones = size_zones("static", p.zones, p.capsules.robot_radius_m, p.lead_time_s, t_wc, t_wc, None)
+    r_v = load_description(p.robot).capsule_radius_m
+    zones = size_zones("static", p.zones, r_v, p.lead_time_s, t_wc, t_wc, None)
     return float(zones.capsule_radius_m.max())
 
 

@@ -46,6 +46,7 @@ from ssm_bringup.batch_runner import (
     clock_text,
     run_batch,
 )
+from ssm_bringup.config import cell_robots
 from ssm_bringup.study_plan import (
     StudyDesign,
     StudyPlanError,
@@ -72,6 +73,7 @@ RUN_FIELDS: dict[str, tuple[type, ...]] = {
     "camera": (bool,),
     "max_time_s": (float, int),
     "cohort_seed": (int,),
+    "robot": (str,),  # panda, or a robot with a layer in ssm_bringup config/robots (its own tasks)
 }
 DEFAULT_TEST = "A"  # the test of data/study.yaml whose task and path a grid without "test" uses
 MODES = ("kinematic", "dynamic")  # panda_sim_bridge.sim_step.RobotSim modes
@@ -286,6 +288,7 @@ def spec_of(values: Mapping[str, Any], design: StudyDesign) -> RunSpec:
         camera_seed=seed,
         max_time_s=float(run.get("max_time_s", design.run["max_time_s"])),
         clearance_period_s=float(design.run["clearance_period_s"]),
+        robot=str(run.get("robot", "panda")),
     )
 
 
@@ -307,8 +310,10 @@ def plan(grid: Grid) -> tuple[list[RunSpec], list[dict[str, Any]]]:
 
 def check_files(specs: Sequence[RunSpec]) -> None:
     """Load every distinct task and walking path once (their errors before any run starts)."""
-    for task in sorted({s.task for s in specs}):
-        load_task(task)
+    for robot, task in sorted({(s.robot, s.task) for s in specs}):
+        if robot not in cell_robots():
+            raise GridError(f"robot must be one of {cell_robots()}, got {robot!r}")
+        load_task(task, robot=robot)
     for path_file, path in sorted({(s.path_file or "", s.path) for s in specs}):
         load_floor_plan(path_file or None).path(path)
 

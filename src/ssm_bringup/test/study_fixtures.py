@@ -6,12 +6,12 @@ from pathlib import Path
 
 import yaml
 
-from panda_sim_bridge.tasks import DATA_DIR
+from panda_sim_bridge.tasks import task_path
 
 
 def short_task(tmp: Path, name: str = "test_A") -> str:
     """The packaged task ``name`` with one cycle instead of three, written to ``tmp``; returns its path."""
-    doc = yaml.safe_load((DATA_DIR / f"{name}.yaml").read_text())
+    doc = yaml.safe_load(task_path(name).read_text())
     doc["name"] = f"{name}_one_cycle"
     doc["cycles"] = 1
     path = tmp / f"{name}_one_cycle.yaml"

@@ -140,12 +140,11 @@ class SkeletonError(ValueError):
 
 @dataclass(frozen=True)
 class CapsuleParams:
-    """Capsule radii [m], human segment sanity limits [m] and validity rules (parameters ``capsules.*``).
+    """Human capsule radii [m], segment sanity limits [m] and validity rules (parameters ``capsules.*``).
 
-    ``robot_radius_m``: r_v of the four robot capsules (base, upper arm, forearm, hand), shape (4,).
+    The robot's capsules and their radii r_v are the robot description's (``robot_description``).
     """
 
-    robot_radius_m: tuple[float, ...]
     head_radius_m: float
     trunk_radius_m: float
     upper_arm_radius_m: float

@@ -47,7 +47,6 @@ from ssm_supervisor.cycle_data import (
     DECISION_CLEAR,
     DECISION_FAULT,
     DECISION_STOP,
-    DEFAULT_ROBOT_CAPSULES,
     ClosestPair,
     CycleInputError,
     CycleInputs,
@@ -87,7 +86,7 @@ def supervise(
 ) -> CycleResult:
     """One supervisory cycle (module docstring). Never raises: an exception becomes a fault result.
 
-    ``model`` a PandaModel (``limits``, ``capsule_points``, ``capsule_points_and_velocities``);
+    ``model`` a RobotModel (``limits``, ``nq``, the capsules, ``capsule_points``, ``capsule_points_and_velocities``);
     ``strategy`` a StopTimeStrategy (``solve(q_i, dq_i, ddq_i, prev_stop_time_s)``); ``clock`` the timer of
     the cycle's own duration (wall clock by default); ``tracks`` the person tracker's state after the
     previous cycle (``person_tracking``; None: nobody tracked yet).
@@ -131,7 +130,7 @@ class Cycle:
         trajectory, stop_result, solve_time = self.plan(predicted, t_wc)
         sizing, lead_motion, sizing_solve = self._sizing_stop(t0, lead, trajectory, q_meas, dq_meas)
         robot_q = q_meas if q_meas is not None else (predicted[0] if predicted is not None else None)
-        r_v = np.asarray(p.capsules.robot_radius_m, dtype=float)
+        r_v = np.asarray(self.model.capsule_radius_m, dtype=float)
         segments, pairs = self.robot_pairs(robot_q, humans)
         zones = self._zones(sizing, pairs, r_v, lead, lead_motion, humans.names)
         ages = t0 - humans.seen_s if humans.seen_s is not None else sk_age
@@ -147,7 +146,7 @@ class Cycle:
             decision = DECISION_FAULT
         if decision == DECISION_FAULT and predicted is not None and not self._fault_stop_ok(stop_result):
             trajectory = StopTrajectory.plan(*predicted, t_wc)
-        names = tuple(getattr(self.model, "capsule_names", DEFAULT_ROBOT_CAPSULES))
+        names = tuple(self.model.capsule_names)
         closest = _closest(check, pairs, humans, names)
         if closest is not None and isinstance(zones, PflZones):
             closest = self._pfl_closest(closest, check, zones, humans.names, q_meas, dq_meas)
@@ -196,7 +195,7 @@ class Cycle:
 
     # ----- inputs ---------------------------------------------------------------------------------------
     def joint_state(self, t0: float) -> tuple[np.ndarray | None, np.ndarray | None, float]:
-        """Measured (q, dq) if usable (finite, shape (7,)), their age; faults for anything unsafe."""
+        """Measured (q, dq) if usable (finite, shape (n,)), their age; faults for anything unsafe."""
         inp, lim = self.inputs, self.params.timing.joint_state_max_age_s
         if inp.joint_state_error:
             self._fault(FaultCode.JOINT_STATE_MALFORMED, f"malformed joint state: {inp.joint_state_error}")
@@ -206,13 +205,13 @@ class Cycle:
             return None, None, float("nan")
         age = t0 - float(inp.joint_state_stamp_s)
         try:
-            q, dq, _ = validate_state(inp.q_rad, inp.dq_rad_s, np.zeros(7), self.model.limits)
+            q, dq, _ = validate_state(inp.q_rad, inp.dq_rad_s, np.zeros(self.model.nq), self.model.limits)
         except InvalidStateError as exc:
             self._fault(FaultCode.JOINT_STATE_INVALID, f"joint state invalid: {exc}")
             q = dq = None
             try:
                 q, dq = (np.asarray(x, dtype=float) for x in (inp.q_rad, inp.dq_rad_s))
-                if q.shape != (7,) or dq.shape != (7,) or not np.isfinite([q, dq]).all():
+                if q.shape != (self.model.nq,) or dq.shape != q.shape or not np.isfinite([q, dq]).all():
                     q = dq = None
             except (TypeError, ValueError):
                 q = dq = None
@@ -279,7 +278,7 @@ class Cycle:
     def robot_pairs(self, robot_q, humans: HumanCapsules):
         """Robot capsules at ``robot_q`` (NaN when unknown) and their closest points to every human capsule."""
         if robot_q is None:
-            return np.full((4, 2, 3), np.nan), None
+            return np.full((self.model.capsule_count, 2, 3), np.nan), None
         segments = self.model.capsule_points(robot_q)
         return segments, closest_points(segments, humans.segments_m)
 

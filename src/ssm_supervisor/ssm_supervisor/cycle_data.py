@@ -24,7 +24,6 @@ DECISION_CLEAR = "clear"
 DECISION_STOP = "stop"
 DECISION_FAULT = "fault"
 STATE_NAMES = ("clear", "stop", "hold", "fault")  # SafetyStatus.STATE_* order
-DEFAULT_ROBOT_CAPSULES = ("base", "upper_arm", "forearm", "hand")
 
 
 class CycleInputError(ValueError):
@@ -35,7 +34,7 @@ class CycleInputError(ValueError):
 class CycleInputs:
     """What the supervisor knows at cycle time ``t0_s`` (seconds on the node clock; sim time works).
 
-    - ``q_rad`` (7,), ``dq_rad_s`` (7,): the latest joint state, stamped ``joint_state_stamp_s``
+    - ``q_rad`` (n,), ``dq_rad_s`` (n,): the latest joint state, stamped ``joint_state_stamp_s``
       (None: never received); ``joint_state_error`` non-empty when the node could not convert it;
     - ``keypoints_m`` (n, 18, 3) in the robot base frame, ``confidence`` (n, 18), ``person_ids`` (n,):
       the latest Skeletons message (n may be 0: nobody in view), stamped ``skeleton_stamp_s`` (None: never
@@ -108,15 +107,17 @@ class CycleResult:
     prediction: str  # "reference" | "measured" | "none"
     predicted_state: tuple[np.ndarray, np.ndarray, np.ndarray] | None  # (q, dq, ddq) at t0 + t_r
     capsule_names: tuple[str, ...]
-    robot_segments_m: np.ndarray  # (4, 2, 3) at the measured configuration (NaN when unknown)
-    robot_radius_m: np.ndarray  # (4,) r_v
-    zone_radius_m: np.ndarray  # (4,)
-    separation_m: np.ndarray  # (4,)
+    robot_segments_m: (
+        np.ndarray
+    )  # (K, 2, 3), K robot capsules, at the measured configuration (NaN when unknown)
+    robot_radius_m: np.ndarray  # (K,) r_v (the robot description's)
+    zone_radius_m: np.ndarray  # (K,)
+    separation_m: np.ndarray  # (K,)
     zones: Zones | None
     humans: HumanCapsules
-    pair_distance_m: np.ndarray  # (4, m)
-    pair_zone_radius_m: np.ndarray  # (4, m)
-    pair_zone_margin_m: np.ndarray  # (4, m)
+    pair_distance_m: np.ndarray  # (K, m)
+    pair_zone_radius_m: np.ndarray  # (K, m)
+    pair_zone_margin_m: np.ndarray  # (K, m)
     closest: ClosestPair | None
     min_distance_m: float
     min_clearance_m: float
@@ -159,9 +160,10 @@ def crash_result(inputs, params: SupervisorParams, model, exc: Exception, elapse
         t0 = float(inputs.t0_s)
     except Exception:
         t0 = float("nan")
-    nan4 = np.full(4, np.nan)
-    empty = np.zeros((4, 0))
-    names = tuple(getattr(model, "capsule_names", DEFAULT_ROBOT_CAPSULES))
+    k = model.capsule_count
+    nan_k = np.full(k, np.nan)
+    empty = np.zeros((k, 0))
+    names = tuple(model.capsule_names)
     return CycleResult(
         decision=DECISION_FAULT,
         reasons=(f"supervisor error ({type(exc).__name__}: {exc}): stop with t_s,wc",),
@@ -179,10 +181,10 @@ def crash_result(inputs, params: SupervisorParams, model, exc: Exception, elapse
         prediction="none",
         predicted_state=None,
         capsule_names=names,
-        robot_segments_m=np.full((4, 2, 3), np.nan),
-        robot_radius_m=np.asarray(params.capsules.robot_radius_m, dtype=float),
-        zone_radius_m=nan4,
-        separation_m=nan4.copy(),
+        robot_segments_m=np.full((k, 2, 3), np.nan),
+        robot_radius_m=np.asarray(model.capsule_radius_m, dtype=float),
+        zone_radius_m=nan_k,
+        separation_m=nan_k.copy(),
         zones=None,
         humans=empty_human_capsules(),
         pair_distance_m=empty,

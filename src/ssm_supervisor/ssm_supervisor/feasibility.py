@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.polynomial import polynomial as P
 
-from ssm_supervisor.robot_model import JointLimits, PandaModel
+from ssm_supervisor.robot_model import JointLimits, RobotModel
 from ssm_supervisor.stop_trajectory import (
     BASIS_A_DERIVS,
     BASIS_B_DERIVS,
@@ -49,9 +49,9 @@ class FeasibilityReport:
     """Result of a feasibility check: ``ratios[kind, joint]`` = max over the stop of value / limit."""
 
     feasible: bool
-    ratios: np.ndarray  # (6, 7), rows in LIMIT_KINDS order
+    ratios: np.ndarray  # (6, n), rows in LIMIT_KINDS order
     binding_kind: str
-    binding_joint: int  # 1..7
+    binding_joint: int  # 1..n
     ratio: float  # ratios.max()
 
     @property
@@ -61,7 +61,7 @@ class FeasibilityReport:
 
     @classmethod
     def from_ratios(cls, ratios: np.ndarray) -> FeasibilityReport:
-        """Report of a (6, 7) ratio array."""
+        """Report of a (6, n) ratio array."""
         flat = int(np.argmax(ratios))
         k, j = divmod(flat, ratios.shape[1])
         r = float(ratios[k, j])
@@ -128,30 +128,30 @@ def _horner(coeffs: np.ndarray, u: np.ndarray) -> np.ndarray:
 
 
 def exact_kinematic_extrema(q_i, dq_i, ddq_i, T, limits: JointLimits) -> tuple[np.ndarray, np.ndarray]:
-    """Ratios over the whole stop [0, T] and where they occur: arrays (4, ..., 7) of ratio and u in [0, 1].
+    """Ratios over the whole stop [0, T] and where they occur: arrays (4, ..., n) of ratio and u in [0, 1].
 
     Kinds: position (|q - q_mid| / q_half), velocity, acceleration, jerk (|x| / limit). The extremum of kind
     d lies at u = 0, u = 1 or a root in (0, 1) of the deflated derivative (a quadratic, closed form).
-    ``T`` is a scalar or an array of shape (m, 1) for m stop times at once (results (4, m, 7)).
+    ``T`` is a scalar or an array of shape (m, 1) for m stop times at once (results (4, m, n)).
     """
     sa, sb = _time_scales(T)  # (4,) or (4, m, 1)
     if np.ndim(T) == 0:
         sa, sb = sa[:, None], sb[:, None]
-    alpha, beta = dq_i * sa, ddq_i * sb  # (4, 7) or (4, m, 7)
+    alpha, beta = dq_i * sa, ddq_i * sb  # (4, n) or (4, m, n)
     shp = (4,) + (1,) * (alpha.ndim - 1)
     c = [alpha * _EXT_A[:, k].reshape(shp) + beta * _EXT_B[:, k].reshape(shp) for k in range(3)]
     r1, r2 = quadratic_roots(c[0], c[1], c[2])
     zeros = np.zeros_like(alpha)
-    cand = np.stack([zeros, zeros + 1.0, r1, r2])  # (4 candidates, 4 kinds, ..., 7)
+    cand = np.stack([zeros, zeros + 1.0, r1, r2])  # (4 candidates, 4 kinds, ..., n)
     cand = np.where((cand >= 0.0) & (cand <= 1.0), cand, 0.0)  # no root in [0, 1]: use u = 0
     cshape = (6, 1, 4) + (1,) * (alpha.ndim - 1)
     val = alpha * _horner(_POLY_A.T.reshape(cshape), cand) + beta * _horner(_POLY_B.T.reshape(cshape), cand)
     mid = 0.5 * (limits.q_max + limits.q_min)
     half = 0.5 * (limits.q_max - limits.q_min)
-    offset = np.zeros((4, 7))
+    offset = np.zeros((4, limits.nq))
     offset[0] = mid - q_i
     bound = np.stack([half, limits.dq_max, limits.ddq_max, limits.dddq_max])
-    bshape = (4,) + (1,) * (alpha.ndim - 2) + (7,)
+    bshape = (4,) + (1,) * (alpha.ndim - 2) + (limits.nq,)
     ratio = np.abs(val - offset.reshape(bshape)) / bound.reshape(bshape)
     arg = ratio.argmax(axis=0)
     return np.take_along_axis(ratio, arg[None], 0)[0], np.take_along_axis(cand, arg[None], 0)[0]
@@ -179,7 +179,7 @@ class KinematicConstraints:
         mid = 0.5 * (limits.q_max + limits.q_min)
         half = 0.5 * (limits.q_max - limits.q_min)
         ones = np.ones((len(u), 1))
-        zero = np.zeros((len(u), 7))
+        zero = np.zeros((len(u), limits.nq))
         # p = c0 + c1 z + c2 z^2 for position, velocity (z = T) and acceleration, jerk (z = s)
         c0 = np.stack([ones * (q_i - mid), np.outer(a1, dq_i), np.outer(b2, ddq_i), zero])
         c1 = np.stack([np.outer(a0, dq_i), np.outer(b1, ddq_i), np.outer(a2, dq_i), np.outer(b3, ddq_i)])
@@ -234,15 +234,15 @@ class KinematicConstraintMap:
 
     def __init__(self, u: np.ndarray, limits: JointLimits):
         self.mid = 0.5 * (limits.q_max + limits.q_min)
-        z = np.zeros(7)
+        z = np.zeros(limits.nq)
         self.E0 = KinematicConstraints.build(self.mid, z, z, u, limits).coeffs
         cols = []
         for part in range(3):
-            for j in range(7):
+            for j in range(limits.nq):
                 x = [self.mid.copy(), z.copy(), z.copy()]
                 x[part][j] += 1.0
                 cols.append((KinematicConstraints.build(*x, u, limits).coeffs - self.E0).ravel())
-        self.J = np.stack(cols, axis=1)  # (3 N, 21)
+        self.J = np.stack(cols, axis=1)  # (3 N, 3 n)
 
     def __call__(self, q_i, dq_i, ddq_i) -> KinematicConstraints:
         x = np.concatenate([q_i - self.mid, dq_i, ddq_i])
@@ -256,7 +256,7 @@ class FeasibilityChecker:
     """Checks stops from a state against ``model.limits.scaled(safety_factor)`` (see module docstring)."""
 
     def __init__(
-        self, model: PandaModel, safety_factor: float = 0.8, n_intervals: int = 10, mode: str = "sampled"
+        self, model: RobotModel, safety_factor: float = 0.8, n_intervals: int = 10, mode: str = "sampled"
     ):
         if mode not in FEASIBILITY_MODES:
             raise ValueError(f"feasibility mode must be one of {FEASIBILITY_MODES}, got {mode!r}")
@@ -293,7 +293,7 @@ class FeasibilityChecker:
 
     # ----- unchecked fast paths (float arrays of shape (7,) assumed) ------------------------------------
     def samples(self, q, dq, ddq, T: float) -> np.ndarray:
-        """(4, n + 1, 7): position, velocity, acceleration, jerk at the sample points of the stop of T s."""
+        """(4, n + 1, n_q): position, velocity, acceleration, jerk at the sample points of the stop of T s."""
         inv = 1.0 / T
         X = self._A * (dq * np.array([T, 1.0, inv, inv * inv])[:, None, None])
         X += self._B * (ddq * np.array([T * T, T, 1.0, inv])[:, None, None])
@@ -301,19 +301,19 @@ class FeasibilityChecker:
         return X
 
     def ratios(self, q, dq, ddq, T: float) -> np.ndarray:
-        """All ratios (6, 7) in LIMIT_KINDS order."""
+        """All ratios (6, n_q) in LIMIT_KINDS order."""
         X = self.samples(q, dq, ddq, T)
-        out = np.empty((6, 7))
+        out = np.empty((6, self.limits.nq))
         out[:4] = self._kinematic_ratios(q, dq, ddq, T, X)
         out[4:] = self._dynamic_ratios(X, T)
         return out
 
     def kinematic_ratios(self, q, dq, ddq, T: float) -> np.ndarray:
-        """Ratios (4, 7) of position, velocity, acceleration, jerk in the configured mode."""
+        """Ratios (4, n_q) of position, velocity, acceleration, jerk in the configured mode."""
         return self._kinematic_ratios(q, dq, ddq, T, None)
 
     def dynamic_ratios(self, q, dq, ddq, T: float) -> np.ndarray:
-        """Ratios (2, 7) of torque and torque rate (always sampled)."""
+        """Ratios (2, n_q) of torque and torque rate (always sampled)."""
         return self._dynamic_ratios(self.samples(q, dq, ddq, T), T)
 
     def _kinematic_ratios(self, q, dq, ddq, T, X) -> np.ndarray:

@@ -178,7 +178,7 @@ _TRANSITION_SIZE = 10 * 8  # ssm_interfaces/AlphaTransition: 10 float64 (4 scala
 def scaling_preview_error(data: bytes, limits: InputLimits) -> str:
     """Why a serialized ssm_interfaces/ScalingPreview must not be converted ("" if it may): more path
     samples than ``max_reference_points`` (the robot sends a handful: the task's knots in the horizon), more
-    values than 7 per sample in q, dq_ds or d2q_ds2, or bytes too short for their lengths."""
+    values than ``max_joint_state_joints`` per sample in q, dq_ds or d2q_ds2, or bytes too short for their lengths."""
 
     def walk() -> None:
         cur = _LengthWalker(data)
@@ -191,7 +191,11 @@ def scaling_preview_error(data: bytes, limits: InputLimits) -> str:
         cur.skip(1)  # path_ends
         cur.skip_sequence(limits.max_reference_points, "scaling preview samples", 8)
         for field in ("q", "dq_ds", "d2q_ds2"):
-            cur.skip_sequence(7 * limits.max_reference_points, f"scaling preview {field} values", 8)
+            cur.skip_sequence(
+                limits.max_joint_state_joints * limits.max_reference_points,
+                f"scaling preview {field} values",
+                8,
+            )
 
     return _checked(walk)
 

@@ -87,7 +87,6 @@ from ssm_supervisor.params import (
 )
 from ssm_supervisor.params_node import declare_parameters
 from ssm_supervisor.reference import ReferenceWindow, window_from_cdr
-from ssm_supervisor.robot_model import JOINT_NAMES
 from ssm_supervisor.supervisor import StepOutput, Supervisor
 
 WARN_THROTTLE_S = 2.0
@@ -188,6 +187,7 @@ class SupervisorNode(Node):
         super().__init__(NODE_NAME)
         self.params = self._declare_and_read_parameters(file_given)
         self.supervisor = Supervisor(self.params)
+        self._joints = self.supervisor.model.joint_names  # the robot description's order
         self._warn_unmapped_capsules()
         t_r = self.params.timing.reaction_time_s
         self.get_logger().info(
@@ -233,7 +233,7 @@ class SupervisorNode(Node):
         self._preview_gave_up_at = -math.inf  # newest preview status when the sim-time wait last gave up
         self.status_pub = self.create_publisher(SafetyStatus, topics.SAFETY_STATUS, reliable)
         self.stop_pub = self.create_publisher(JointTrajectory, topics.STOP_TRAJECTORY, reliable)
-        self._stop_encoder = TrajectoryEncoder(JOINT_NAMES, topics.BASE_FRAME)
+        self._stop_encoder = TrajectoryEncoder(self.supervisor.model.joint_names, topics.BASE_FRAME)
         self.marker_pub = self.create_publisher(MarkerArray, topics.SSM_MARKERS, 10)
         latched = QoSProfile(
             depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
@@ -296,7 +296,7 @@ class SupervisorNode(Node):
         stamp = header_stamp_s(data)
         try:
             q, dq = joint_state_arrays(
-                checked_message(data, JointState, input_checks.joint_state_error, self._limits)
+                checked_message(data, JointState, input_checks.joint_state_error, self._limits), self._joints
             )
             return JointStateSample(stamp, q, dq)
         except Exception as exc:  # a bad message is an input fault (the core's reason), not a crash
@@ -315,9 +315,11 @@ class SupervisorNode(Node):
         if reason:
             raise ValueError(reason)
         try:
-            return window_from_cdr(data, JOINT_NAMES)
+            return window_from_cdr(data, self._joints)
         except CdrError:
-            return reference_window(checked_message(data, JointTrajectory, lambda *_: "", self._limits))
+            return reference_window(
+                checked_message(data, JointTrajectory, lambda *_: "", self._limits), self._joints
+            )
 
     def _skeleton_sample(self, data: bytes) -> SkeletonSample:
         stamp = header_stamp_s(data)
@@ -342,6 +344,7 @@ class SupervisorNode(Node):
             return path_preview_msg.preview_sample(
                 stamp, bool(m.running), stamp_to_s(m.status_stamp), fields(m.schedule),
                 fields(m.previous) if m.has_previous else None, m.s, m.q, m.dq_ds, m.d2q_ds2, bool(m.path_ends),
+                len(self._joints),
             )  # fmt: skip
         except Exception as exc:  # a bad message: no preview (Approach 4 decides as Approach 1), with why
             return path_preview_msg.PreviewSample(stamp, error=f"scaling preview ignored: {exc}")

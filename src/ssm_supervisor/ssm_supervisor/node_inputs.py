@@ -25,24 +25,25 @@ from ssm_supervisor.cycle_data import CycleResult, no_people
 from ssm_supervisor.input_checks import InputLimits
 from ssm_supervisor.keypoints import NUM_KEYPOINTS
 from ssm_supervisor.reference import ReferenceWindow, ReferenceWindowError
-from ssm_supervisor.robot_model import JOINT_NAMES
 
 STOP_SAMPLE_PERIOD_S = 0.005  # stop trajectory points every 5 ms (exact reconstruction: quintic)
 
 
-def joint_state_arrays(msg: JointState) -> tuple[np.ndarray, np.ndarray]:
-    """(q, dq) in panda_joint1..7 order from a JointState (names may be in any order); ValueError if not."""
-    if list(msg.name) == list(JOINT_NAMES):
+def joint_state_arrays(msg: JointState, joint_names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """(q, dq) in the robot's ``joint_names`` order from a JointState (names may be in any order);
+    ValueError if not."""
+    n = len(joint_names)
+    if list(msg.name) == list(joint_names):
         q, dq = np.asarray(msg.position, dtype=float), np.asarray(msg.velocity, dtype=float)
     else:
-        index = {n: i for i, n in enumerate(msg.name)}
-        missing = [n for n in JOINT_NAMES if n not in index]
+        index = {name: i for i, name in enumerate(msg.name)}
+        missing = [name for name in joint_names if name not in index]
         if missing:
             raise ValueError(f"joint state lacks {missing}")
-        order = [index[n] for n in JOINT_NAMES]
+        order = [index[name] for name in joint_names]
         q, dq = np.asarray(msg.position, dtype=float)[order], np.asarray(msg.velocity, dtype=float)[order]
-    if q.shape != (7,) or dq.shape != (7,):
-        raise ValueError(f"joint state has {q.shape[0]} positions and {dq.shape[0]} velocities, expected 7")
+    if q.shape != (n,) or dq.shape != (n,):
+        raise ValueError(f"joint state has {q.shape[0]} positions and {dq.shape[0]} velocities, expected {n}")
     return q, dq
 
 
@@ -72,10 +73,12 @@ def skeleton_arrays(msg: Skeletons) -> tuple[np.ndarray, np.ndarray, np.ndarray,
     return np.stack(kps), np.stack(confs), np.asarray(ids, dtype=np.int64), bound
 
 
-def reference_window(msg: JointTrajectory) -> ReferenceWindow:
+def reference_window(msg: JointTrajectory, joint_names: tuple[str, ...]) -> ReferenceWindow:
     """The executor's reference window (absolute times = header stamp + time_from_start)."""
-    if list(msg.joint_names) != list(JOINT_NAMES):
-        raise ReferenceWindowError(f"reference joint names {list(msg.joint_names)} are not panda_joint1..7")
+    if list(msg.joint_names) != list(joint_names):
+        raise ReferenceWindowError(
+            f"reference joint names {list(msg.joint_names)} are not {list(joint_names)}"
+        )
     t0 = stamp_to_s(msg.header.stamp)
     times = [t0 + p.time_from_start.sec + p.time_from_start.nanosec * 1e-9 for p in msg.points]
     return ReferenceWindow(

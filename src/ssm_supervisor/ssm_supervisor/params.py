@@ -9,7 +9,8 @@ exception, ``StopTimeParams`` (owned by ``stop_time.py``), is checked against th
 
 The project's one parameter pattern (``ssm_common.node_params``, whose ``ParameterError``, typing rules,
 ``flatten`` and params-file reader this module uses and re-exports), for nested groups: flat (ROS) names are
-``<group>.<field>`` ("zones.v_h_m_s", "stop_time.t_s_wc_s") plus the top-level "approach" and "solver".
+``<group>.<field>`` ("zones.v_h_m_s", "stop_time.t_s_wc_s") plus the top-level "approach", "solver" and
+"robot" (the robot description, ``robot_description``: a packaged name or a folder).
 ``parameter_specs()`` lists them with their ROS types, so the node can declare typed parameters
 (``params_node``); ``from_ros_parameters`` builds and validates the dataclasses from such a flat mapping.
 Types are strict, as in ROS 2: a double must be written 0.0, not 0, and 1.0e+6, not 1e6 (YAML 1.1); an
@@ -48,6 +49,7 @@ from ssm_supervisor.capsules import CapsuleParams
 from ssm_supervisor.feasibility import FEASIBILITY_MODES
 from ssm_supervisor.person_tracking import TrackingParams
 from ssm_supervisor.resume_gate import ResumeParams
+from ssm_supervisor.robot_description import DescriptionError, load_description
 from ssm_supervisor.robot_model import FRICTION_MODELS
 from ssm_supervisor.speed_scaling_params import SpeedScalingParams, validate_speed_scaling
 from ssm_supervisor.stop_time import StopTimeParams
@@ -86,6 +88,7 @@ class SupervisorParams:
 
     approach: str  # "optimal" (1), "linear_search" (2), "static" (3), "speed_scaling" (4), "pfl_scaling" (5)
     solver: str  # Approach 1: "exact" or "ipopt"
+    robot: str  # the robot description: a packaged name ("panda", "ur10") or a description folder
     timing: TimingParams
     zones: ZoneParams
     capsules: CapsuleParams
@@ -120,7 +123,7 @@ class SupervisorParams:
 
     def to_ros_parameters(self) -> dict[str, Any]:
         """Flat {dotted name: value} with ROS parameter value types (tuples become lists)."""
-        out: dict[str, Any] = {"approach": self.approach, "solver": self.solver}
+        out: dict[str, Any] = {"approach": self.approach, "solver": self.solver, "robot": self.robot}
         for group, _ in GROUPS:
             obj = getattr(self, group)
             for f in dataclasses.fields(obj):
@@ -129,6 +132,7 @@ class SupervisorParams:
         return out
 
 
+TOP_LEVEL = ("approach", "solver", "robot")  # the parameters outside the groups
 GROUPS: tuple[tuple[str, type], ...] = (
     ("timing", TimingParams),
     ("zones", ZoneParams),
@@ -143,7 +147,7 @@ GROUPS: tuple[tuple[str, type], ...] = (
 
 def parameter_specs() -> tuple[ParameterSpec, ...]:
     """Every flat parameter with its ROS type, in file order."""
-    specs = [ParameterSpec("approach", "string"), ParameterSpec("solver", "string")]
+    specs = [ParameterSpec(name, "string") for name in TOP_LEVEL]
     for group, cls in GROUPS:
         hints = typing.get_type_hints(cls)
         specs += [ParameterSpec(f"{group}.{f.name}", kind_of(hints[f.name])) for f in dataclasses.fields(cls)]
@@ -174,7 +178,7 @@ def from_ros_parameters(values: Mapping[str, Any]) -> SupervisorParams:
             groups[group] = cls(**kwargs)
         except (TypeError, ValueError) as exc:
             raise ParameterError(f"{group}: {exc}") from exc
-    params = SupervisorParams(approach=typed["approach"], solver=typed["solver"], **groups)
+    params = SupervisorParams(**{name: typed[name] for name in TOP_LEVEL}, **groups)
     validate(params)
     return params
 
@@ -277,6 +281,10 @@ def validate(p: SupervisorParams) -> None:
     """Range and consistency checks; ParameterError naming the first offending parameter."""
     _require(p.approach in APPROACHES, "approach", f"one of {APPROACHES}", p.approach)
     _require(p.solver in SOLVERS, "solver", f"one of {SOLVERS}", p.solver)
+    try:
+        load_description(p.robot)
+    except DescriptionError as exc:
+        raise ParameterError(f"robot: {exc}") from exc
     _validate_timing(p.timing)
     z = p.zones
     for name in ("v_h_m_s", "v_r_m_s"):
@@ -346,15 +354,8 @@ def _validate_timing(t: TimingParams) -> None:
 
 
 def _validate_capsules(c: CapsuleParams) -> None:
-    _require(
-        len(c.robot_radius_m) == 4,
-        "capsules.robot_radius_m",
-        "4 values (one per robot capsule)",
-        c.robot_radius_m,
-    )
-    _require(all(r > 0.0 for r in c.robot_radius_m), "capsules.robot_radius_m", "all > 0", c.robot_radius_m)
     for f in dataclasses.fields(c):
-        if f.name.endswith("_radius_m") and f.name != "robot_radius_m" or f.name.startswith("stature_"):
+        if f.name.endswith("_radius_m") or f.name.startswith("stature_"):
             value = getattr(c, f.name)
             _require(value > 0.0, f"capsules.{f.name}", "> 0", value)
     _require(

@@ -32,7 +32,6 @@ import numpy as np
 from ssm_supervisor.candidate_window import REFERENCE_STEP_S, PathPreview, hermite_coefficients
 from ssm_supervisor.time_scaling import MAX_DURATION_S, AlphaTransition
 
-N_JOINTS = 7
 # A preview may be this many supervisor periods older than t0: the robot publishes one when it changes (an
 # override received: one per cycle) and at least once per period; two periods is the robot's own override
 # watchdog (the executor stops without an override for that long).
@@ -127,8 +126,8 @@ def transition_from_fields(
     return AlphaTransition(t_start, s_start, c.copy(), duration, target, previous)
 
 
-def path_from_arrays(s, q, dq_ds, d2q_ds2, ends: bool) -> SampledPath:
-    """A ``SampledPath`` from flat message arrays (q and its derivatives row-major, len(s) x 7);
+def path_from_arrays(s, q, dq_ds, d2q_ds2, ends: bool, n_joints: int) -> SampledPath:
+    """A ``SampledPath`` from flat message arrays (q and its derivatives row-major, len(s) x n_joints);
     ``PreviewError`` if the lengths do not match, a value is NaN or inf, or s is not increasing."""
     s = np.asarray(s, dtype=float).reshape(-1)
     m = s.shape[0]
@@ -137,11 +136,11 @@ def path_from_arrays(s, q, dq_ds, d2q_ds2, ends: bool) -> SampledPath:
     arrays = []
     for name, values in (("q", q), ("dq_ds", dq_ds), ("d2q_ds2", d2q_ds2)):
         a = np.asarray(values, dtype=float).reshape(-1)
-        if a.shape[0] != N_JOINTS * m:
+        if a.shape[0] != n_joints * m:
             raise PreviewError(
-                f"path {name} has {a.shape[0]} values for {m} samples, expected {N_JOINTS * m}"
+                f"path {name} has {a.shape[0]} values for {m} samples, expected {n_joints * m}"
             )
-        arrays.append(a.reshape(m, N_JOINTS))
+        arrays.append(a.reshape(m, n_joints))
     if not (np.all(np.isfinite(s)) and all(np.all(np.isfinite(a)) for a in arrays)):
         raise PreviewError("path samples with NaN or inf")
     if not np.all(np.diff(s) > 0.0):
@@ -173,16 +172,17 @@ def preview_sample(
     dq_ds,
     d2q_ds2,
     path_ends: bool,
+    n_joints: int,
 ) -> PreviewSample:
     """The ``PreviewSample`` of a message's fields: ``schedule`` and ``previous`` (None: no previous) as
-    (t_start_s, s_start_s, coeffs, duration_s, target). Never raises: a bad message is a sample with its
-    ``error`` (then no preview)."""
+    (t_start_s, s_start_s, coeffs, duration_s, target), for a robot of ``n_joints``. Never raises: a bad
+    message is a sample with its ``error`` (then no preview)."""
     try:
         if not running:
             return PreviewSample(stamp_s, status_stamp_s, False)
         prev = None if previous is None else transition_from_fields(*previous)
         transition = transition_from_fields(*schedule, previous=prev)
-        path = path_from_arrays(s, q, dq_ds, d2q_ds2, path_ends)
+        path = path_from_arrays(s, q, dq_ds, d2q_ds2, path_ends, n_joints)
         start = float(transition.path_time(stamp_s))
         if start < path.start_s - PATH_END_TOLERANCE_S:
             raise PreviewError(

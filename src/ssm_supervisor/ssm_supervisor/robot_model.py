@@ -1,21 +1,23 @@
-"""The Franka Emika Panda: Table II limits, kinematics of the capsule end points, and inverse dynamics.
+"""A robot arm's kinematics of the capsule end points and its inverse dynamics, from its description.
 
-One description of the robot for the whole project. Pinocchio loads the example-robot-data URDF
-(``example_robot_data.load('panda')``), and ``pinocchio.buildReducedModel`` locks the two finger joints at
-their neutral (closed) position, leaving the 7 arm joints panda_joint1..7. The finger and hand inertials are
-then part of the body of joint 7.
+``RobotModel(description)`` builds one robot from its description folder (``robot_description``, format in
+docs/robots.md): Pinocchio loads the URDF (example-robot-data's, or the folder's own file) and
+``pinocchio.buildReducedModel`` locks every joint that is not in ``joint_names`` at its neutral position (the
+Panda's two finger joints: closed), leaving the n arm joints. The locked bodies' inertials become part of the
+body of the last joint. ``PandaModel`` is the name of the Panda's description (the paper's robot).
 
-Inertials (``inertials=``):
-- ``"urdf"``: as loaded (franka_ros inertials). They equal Gaz et al. (RA-L 2019) for links 1..7 except the
-  centre of mass of link 1, whose z is -0.04762 m in the URDF and 0 in Gaz et al.; the URDF's body 7
-  also carries the 0.73 kg hand and the two 0.015 kg fingers (1.4955 kg in all).
-- ``"gaz"`` (default): Gaz et al. masses, centres of mass and inertias for links 1..7 (data/panda.yaml), plus
-  the URDF's hand and finger inertials on body 7, so that the payload stays the same.
+Inertials (``inertials=``, default the description's ``default_inertials``):
+- ``"urdf"``: as loaded (for the Panda the franka_ros inertials. They equal Gaz et al. (RA-L 2019) for links
+  1..7 except the centre of mass of link 1, whose z is -0.04762 m in the URDF and 0 in Gaz et al.; the URDF's
+  body 7 also carries the 0.73 kg hand and the two 0.015 kg fingers, 1.4955 kg in all);
+- the description's identified set (the Panda's ``"gaz"``, its default): its masses, centres of mass and
+  inertias on links 1..n, plus the URDF's fixed bodies merged into the last joint (the Panda's hand and
+  fingers), so that the payload stays the same.
 
-Friction (``friction=``), added to the rigid-body torque of RNEA (paper eq. 3):
+Friction (``friction=``), added to the rigid-body torque of RNEA (paper eq. 3), where the description has it:
 - ``"none"``: no friction (the authors' lab code);
-- ``"viscous_coulomb"``: tau_f = F_v dq + f_c sign(dq) (paper eq. 3; F_v, f_c fitted to the Gaz sigmoid,
-  see data/panda.yaml);
+- ``"viscous_coulomb"``: tau_f = F_v dq + f_c sign(dq) (paper eq. 3; the Panda's F_v, f_c are fitted to the
+  Gaz sigmoid, see its description);
 - ``"gaz"``: tau_f = phi1 / (1 + exp(-phi2 (dq + phi3))) - phi1 / (1 + exp(-phi2 phi3)) (Gaz et al. 2019).
 
 Capsule end points are extra Pinocchio operational frames, so one forward-kinematics pass gives both their
@@ -26,112 +28,109 @@ copy per pass instead of two accessor calls per joint, the same values), where t
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-import yaml
 
-DATA_FILE = Path(__file__).parent / "data" / "panda.yaml"
+from ssm_supervisor.robot_description import (
+    DEFAULT_ROBOT,
+    DescriptionError,
+    JointLimits,
+    RobotDescription,
+    load_description,
+)
 
-JOINT_NAMES: tuple[str, ...] = tuple(f"panda_joint{i}" for i in range(1, 8))
+__all__ = [
+    "FRICTION_MODELS",
+    "JointLimits",
+    "PandaModel",
+    "RobotModel",
+    "RobotModelError",
+    "build_reduced_model",
+    "load_limits",
+]
+
 FRICTION_MODELS = ("none", "viscous_coulomb", "gaz")
-INERTIAL_MODELS = ("urdf", "gaz")
 
 
 class RobotModelError(ValueError):
     """Bad input to the robot model: wrong array size, NaN or inf, unknown option."""
 
 
-def load_panda_data() -> dict:
-    """The parsed contents of data/panda.yaml."""
-    with DATA_FILE.open() as f:
-        return yaml.safe_load(f)
+def load_limits(robot: str | Path | RobotDescription = DEFAULT_ROBOT) -> JointLimits:
+    """The joint limits of a robot's description (the Panda's: Table II)."""
+    return load_description(robot).limits
 
 
-@dataclass(frozen=True)
-class JointLimits:
-    """Joint limits of paper Table II, arrays of shape (7,).
-
-    Units: q [rad], dq [rad/s], ddq [rad/s^2], dddq [rad/s^3], tau [Nm], dtau [Nm/s].
-    """
-
-    q_min: np.ndarray
-    q_max: np.ndarray
-    dq_max: np.ndarray
-    ddq_max: np.ndarray
-    dddq_max: np.ndarray
-    tau_max: np.ndarray
-    dtau_max: np.ndarray
-
-    def scaled(self, factor: float) -> JointLimits:
-        """Derivative and torque limits times ``factor``; position limits kept as they are.
-
-        The lab code's safety factor (0.8) scales velocity, acceleration, jerk, torque and torque rate; the
-        position range is a geometric limit of the joint, and the stop of section 2.2.1 ends where it starts.
-        """
-        f = float(factor)
-        if not np.isfinite(f) or f <= 0.0:
-            raise RobotModelError(f"limit scale factor must be positive and finite, got {factor!r}")
-        return JointLimits(
-            q_min=self.q_min.copy(),
-            q_max=self.q_max.copy(),
-            dq_max=self.dq_max * f,
-            ddq_max=self.ddq_max * f,
-            dddq_max=self.dddq_max * f,
-            tau_max=self.tau_max * f,
-            dtau_max=self.dtau_max * f,
-        )
-
-
-def load_limits() -> JointLimits:
-    """Table II limits from data/panda.yaml."""
-    raw = load_panda_data()["limits"]
-    values = {}
-    for field in fields(JointLimits):
-        arr = np.asarray(raw[field.name], dtype=float)
-        arr.setflags(write=False)
-        values[field.name] = arr
-    return JointLimits(**values)
-
-
-def _gaz_inertia(gaz: dict, k: int) -> pin.Inertia:
-    """Gaz et al. spatial inertia of link k+1 in its (modified-DH = URDF) frame."""
-    ixx, ixy, ixz, iyy, iyz, izz = gaz["inertia"][k]
+def _identified_inertia(identified: dict, k: int) -> pin.Inertia:
+    """Identified spatial inertia of link k+1 in its joint frame (the Panda's: Gaz et al., modified DH)."""
+    ixx, ixy, ixz, iyy, iyz, izz = identified["inertia"][k]
     inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-    return pin.Inertia(float(gaz["mass"][k]), np.asarray(gaz["com"][k], dtype=float), inertia)
+    return pin.Inertia(float(identified["mass"][k]), np.asarray(identified["com"][k], dtype=float), inertia)
 
 
-def _payload_of_joint7(model: pin.Model) -> pin.Inertia:
-    """Sum of the inertials of the fixed bodies merged into joint 7 (hand, fingers), in the joint-7 frame."""
+def _payload_of_joint(model: pin.Model, joint: int) -> pin.Inertia:
+    """Sum of the inertials of the fixed bodies merged into ``joint`` (the Panda's hand and fingers)."""
     total = pin.Inertia.Zero()
     for frame in model.frames:
-        if frame.parentJoint == 7 and frame.inertia.mass > 0.0:
+        if frame.parentJoint == joint and frame.inertia.mass > 0.0:
             total = total + frame.placement.act(frame.inertia)
     return total
 
 
-def build_reduced_model(inertials: str = "gaz") -> pin.Model:
-    """The 7-joint Panda model (fingers locked) with the chosen inertials."""
+def _full_model(description: RobotDescription) -> pin.Model:
+    """The URDF's whole model (example-robot-data's or the folder's file)."""
+    where = description.path
+    file = description.urdf_file()
+    if file is not None:
+        try:
+            return pin.buildModelFromUrdf(str(file))
+        except (RuntimeError, ValueError) as exc:
+            raise DescriptionError(f"{where}: urdf.file: cannot be loaded ({exc})") from exc
     import example_robot_data  # heavy import (meshes lookup), done once per model
+    from example_robot_data.robots_loader import ROBOTS
 
-    if inertials not in INERTIAL_MODELS:
-        raise RobotModelError(f"inertials must be one of {INERTIAL_MODELS}, got {inertials!r}")
-    full = example_robot_data.load("panda").model
-    locked = [full.getJointId(n) for n in full.names[1:] if n not in JOINT_NAMES]
-    model = pin.buildReducedModel(full, locked, pin.neutral(full))
-    model.gravity.linear = np.array([0.0, 0.0, -float(load_panda_data()["gravity_m_s2"])])
-    if inertials == "gaz":
-        gaz = load_panda_data()["gaz_inertials"]
-        payload = _payload_of_joint7(model)
-        for k in range(7):
-            model.inertias[k + 1] = _gaz_inertia(gaz, k)
-        model.inertias[7] = model.inertias[7] + payload
+    name = description.urdf["example_robot_data"]
+    if name not in ROBOTS:
+        raise DescriptionError(f"{where}: urdf.example_robot_data: no robot {name!r} in example-robot-data")
+    try:
+        return example_robot_data.load(name).model
+    except (OSError, RuntimeError, ValueError) as exc:
+        raise DescriptionError(
+            f"{where}: urdf.example_robot_data: {name!r} cannot be loaded ({exc})"
+        ) from exc
+
+
+def build_reduced_model(
+    inertials: str | None = None, description: str | Path | RobotDescription = DEFAULT_ROBOT
+) -> pin.Model:
+    """The robot's n-joint model (other joints locked at neutral) with the chosen inertials."""
+    d = load_description(description)
+    inertials = d.default_inertials if inertials is None else inertials
+    if inertials not in d.inertial_models:
+        raise RobotModelError(f"inertials must be one of {d.inertial_models} for {d.name}, got {inertials!r}")
+    full = _full_model(d)
+    missing = [n for n in d.joint_names if n not in full.names]
+    if missing:
+        raise DescriptionError(f"{d.path}: joint_names: the URDF has no joint {missing[0]!r}")
+    locked = [full.getJointId(n) for n in full.names[1:] if n not in d.joint_names]
+    model = pin.buildReducedModel(full, locked, pin.neutral(full)) if locked else full
+    if tuple(model.names[1:]) != d.joint_names or model.nq != d.nq:
+        raise DescriptionError(
+            f"{d.path}: joint_names: must list the URDF's joints in its order, {list(model.names[1:])}"
+        )
+    model.gravity.linear = np.array([0.0, 0.0, -d.gravity_m_s2])
+    if inertials != "urdf":
+        last = model.njoints - 1
+        payload = _payload_of_joint(model, last)
+        for k in range(d.nq):
+            model.inertias[k + 1] = _identified_inertia(d.identified_inertials, k)
+        model.inertias[last] = model.inertias[last] + payload
     return model
 
 
-def _check_vector(name: str, x, n: int = 7) -> np.ndarray:
+def _check_vector(name: str, x, n: int) -> np.ndarray:
     """x as a finite float array of shape (n,), else RobotModelError."""
     arr = np.asarray(x, dtype=float)
     if arr.shape != (n,):
@@ -141,7 +140,7 @@ def _check_vector(name: str, x, n: int = 7) -> np.ndarray:
     return arr
 
 
-def _check_batch(name: str, x, n: int = 7) -> np.ndarray:
+def _check_batch(name: str, x, n: int) -> np.ndarray:
     """x as a finite float array of shape (m, n), else RobotModelError."""
     arr = np.asarray(x, dtype=float)
     if arr.ndim != 2 or arr.shape[1] != n:
@@ -158,7 +157,7 @@ def _address(a: np.ndarray) -> int:
 def _pinocchio_views(data: pin.Data) -> tuple[np.ndarray, np.ndarray] | None:
     """Read-only views of all joint placements ``data.oMi`` (N, 12: the rotation column by column, then the
     translation) and spatial velocities ``data.v`` (N, 6: linear, angular) in Pinocchio's own buffers, or
-    None when the buffers are not laid out so (then ``PandaModel`` reads joint by joint). One copy of each
+    None when the buffers are not laid out so (then ``RobotModel`` reads joint by joint). One copy of each
     after a forward-kinematics pass replaces 2 J accessor calls (Python objects, ~1.5 us each)."""
     n = len(data.oMi)
     rot = [data.oMi[j].rotation for j in range(n)]
@@ -190,37 +189,51 @@ def _homogeneous(T: np.ndarray) -> np.ndarray:
     return H
 
 
-class PandaModel:
-    """Kinematics and dynamics of the 7-joint Panda (see the module docstring for the options).
+class RobotModel:
+    """Kinematics and dynamics of a robot arm from its description (see the module docstring for options).
 
-    Not thread-safe: one Pinocchio Data per instance.
+    ``nq`` joints, ``capsule_count`` capsules (``capsule_names``, radii ``capsule_radius_m``), limits
+    ``limits``. Not thread-safe: one Pinocchio Data per instance.
     """
 
-    nq: int = 7
-    capsule_count: int = 4
-
-    def __init__(self, friction: str = "none", inertials: str = "gaz"):
+    def __init__(
+        self,
+        description: str | Path | RobotDescription = DEFAULT_ROBOT,
+        friction: str = "none",
+        inertials: str | None = None,
+    ):
+        d = load_description(description)
         if friction not in FRICTION_MODELS:
             raise RobotModelError(f"friction must be one of {FRICTION_MODELS}, got {friction!r}")
-        raw = load_panda_data()
+        if friction != "none" and friction not in d.friction:
+            offered = ("none", *d.friction)
+            raise RobotModelError(f"friction {friction!r}: the {d.name} description offers {offered}")
+        self.description = d
+        self.name = d.name
         self.friction = friction
-        self.inertials = inertials
-        self.limits: JointLimits = load_limits()
-        self.joint_names: tuple[str, ...] = tuple(raw["joint_names"])
-        self.model: pin.Model = build_reduced_model(inertials)
-        self.capsule_names: tuple[str, ...] = tuple(c["name"] for c in raw["capsules"])
-        self._capsule_frame_ids = self._add_capsule_frames(raw["capsules"])
+        self.inertials = d.default_inertials if inertials is None else inertials
+        self.limits: JointLimits = d.limits
+        self.joint_names: tuple[str, ...] = d.joint_names
+        self.nq: int = d.nq
+        self.model: pin.Model = build_reduced_model(self.inertials, d)
+        self.capsule_names: tuple[str, ...] = d.capsule_names
+        self.capsule_count: int = len(d.capsules)
+        self.capsule_radius_m: np.ndarray = d.capsule_radius_m
+        self.base_frame: str = d.base_frame
+        self._capsule_frame_ids = self._add_capsule_frames(d)
         frames = [self.model.frames[int(f)] for f in self._capsule_frame_ids.ravel()]
         self._cap_joints = sorted({f.parentJoint for f in frames})  # joints carrying capsule end points
         self._cap_joint_index = np.array([self._cap_joints.index(f.parentJoint) for f in frames])
         self._cap_offsets = np.array([f.placement.translation for f in frames])  # in the joint frame [m]
-        self._flange_id = self.model.getFrameId(raw["flange_frame"])
+        self._flange_id = self._frame_id(d.flange_frame, "flange_frame")
+        self._frame_id(d.base_frame, "base_frame")
         self.data: pin.Data = self.model.createData()
-        fr = raw["friction"]
-        self._fv = np.asarray(fr["viscous_coulomb"]["F_v"], dtype=float)
-        self._fc = np.asarray(fr["viscous_coulomb"]["f_c"], dtype=float)
+        zero = np.zeros(self.nq)
+        fr = d.friction
+        self._fv = fr.get("viscous_coulomb", {}).get("F_v", zero)
+        self._fc = fr.get("viscous_coulomb", {}).get("f_c", zero)
         self._phi1, self._phi2, self._phi3 = (
-            np.asarray(fr["gaz"][k], dtype=float) for k in ("phi1", "phi2", "phi3")
+            fr.get("gaz", {}).get(k, zero) for k in ("phi1", "phi2", "phi3")
         )
         self._gaz_offset = self._phi1 / (1.0 + np.exp(-self._phi2 * self._phi3))
         self.friction_params: dict[str, np.ndarray] = {
@@ -232,27 +245,31 @@ class PandaModel:
         }
 
     # ----- construction -------------------------------------------------------------------------------
-    def _add_capsule_frames(self, capsules: list[dict]) -> np.ndarray:
-        """Adds frames ``capsule<k>_a`` / ``_b`` (k = 1..4); returns their ids, shape (4, 2)."""
-        ids = np.zeros((len(capsules), 2), dtype=int)
-        for k, cap in enumerate(capsules):
-            for j, end in enumerate(("a", "b")):
-                spec = cap[end]
-                parent = self.model.frames[self.model.getFrameId(spec["frame"])]
-                offset = pin.SE3(np.eye(3), np.asarray(spec["translation"], dtype=float))
+    def _frame_id(self, frame: str, field: str) -> int:
+        """The id of a URDF frame the description names, else DescriptionError naming the field."""
+        fid = self.model.getFrameId(frame)
+        if fid >= self.model.nframes:
+            raise DescriptionError(f"{self.description.path}: {field}: the URDF has no frame {frame!r}")
+        return fid
+
+    def _add_capsule_frames(self, d: RobotDescription) -> np.ndarray:
+        """Adds frames ``capsule<k>_a`` / ``_b`` (k = 1..K); returns their ids, shape (K, 2)."""
+        ids = np.zeros((len(d.capsules), 2), dtype=int)
+        for k, cap in enumerate(d.capsules):
+            for j, (end, spec) in enumerate((("a", cap.a), ("b", cap.b))):
+                parent_id = self._frame_id(spec.frame, f"capsules[{k}].{end}.frame")
+                parent = self.model.frames[parent_id]
+                offset = pin.SE3(np.eye(3), np.asarray(spec.translation_m, dtype=float))
                 frame = pin.Frame(
-                    f"capsule{k + 1}_{end}",
-                    parent.parentJoint,
-                    self.model.getFrameId(spec["frame"]),
-                    parent.placement * offset,
+                    f"capsule{k + 1}_{end}", parent.parentJoint, parent_id, parent.placement * offset,
                     pin.FrameType.OP_FRAME,
-                )
+                )  # fmt: skip
                 ids[k, j] = self.model.addFrame(frame, False)
         return ids
 
     # ----- friction -----------------------------------------------------------------------------------
     def friction_torque(self, dq: np.ndarray) -> np.ndarray:
-        """Friction torque [Nm] of the configured model at joint velocities ``dq`` (shape (7,) or (m, 7))."""
+        """Friction torque [Nm] of the configured model at joint velocities ``dq`` (shape (n,) or (m, n))."""
         if self.friction == "none":
             return np.zeros_like(dq)
         if self.friction == "viscous_coulomb":
@@ -261,26 +278,26 @@ class PandaModel:
 
     # ----- kinematics ---------------------------------------------------------------------------------
     def capsule_points(self, q) -> np.ndarray:
-        """End points a_k, b_k of the four robot capsules in panda_link0 [m], shape (4, 2, 3)."""
-        q = _check_vector("q", q)
+        """End points a_k, b_k of the K robot capsules in the base frame [m], shape (K, 2, 3)."""
+        q = _check_vector("q", q, self.nq)
         pin.forwardKinematics(self.model, self.data, q)
         return self._end_points(False)[0]
 
     def capsule_points_and_velocities(self, q, dq) -> tuple[np.ndarray, np.ndarray]:
-        """End points [m] and their linear velocities [m/s] in panda_link0, each (4, 2, 3).
+        """End points [m] and their linear velocities [m/s] in the base frame, each (K, 2, 3).
 
         One forward-kinematics pass (positions and velocities); an end point fixed at offset r in the frame
         of joint j moves with R_j (v_j + w_j x r), (v_j, w_j) the joint's spatial velocity in its frame:
         the linear rows of the LOCAL_WORLD_ALIGNED frame Jacobian times dq.
         """
-        q = _check_vector("q", q)
-        dq = _check_vector("dq", dq)
+        q = _check_vector("q", q, self.nq)
+        dq = _check_vector("dq", dq, self.nq)
         pin.forwardKinematics(self.model, self.data, q, dq)
         return self._end_points(True)
 
     def capsule_velocities_batch(self, Q, dQ) -> np.ndarray:
-        """End-point velocities [m/s] for m states, (m, 4, 2, 3) (used by the zones' S_s integrals)."""
-        Q, dQ = _check_batch("Q", Q), _check_batch("dQ", dQ)
+        """End-point velocities [m/s] for m states, (m, K, 2, 3) (used by the zones' S_s integrals)."""
+        Q, dQ = _check_batch("Q", Q, self.nq), _check_batch("dQ", dQ, self.nq)
         if Q.shape != dQ.shape:
             raise RobotModelError(f"batch shapes differ: {Q.shape}, {dQ.shape}")
         views = self._joint_views()
@@ -345,14 +362,14 @@ class PandaModel:
         return points, (R @ local[..., None])[..., 0].reshape(shape)
 
     def flange_pose(self, q) -> np.ndarray:
-        """Homogeneous transform (4, 4) of panda_link8 (flange) in panda_link0 [m]."""
-        q = _check_vector("q", q)
+        """Homogeneous transform (4, 4) of the flange frame in the base frame [m]."""
+        q = _check_vector("q", q, self.nq)
         pin.framesForwardKinematics(self.model, self.data, q)
         return self.data.oMf[self._flange_id].homogeneous.copy()
 
     def frame_jacobian(self, q, frame: str) -> np.ndarray:
-        """Jacobian (6, 7) of ``frame`` in LOCAL_WORLD_ALIGNED (linear rows first)."""
-        q = _check_vector("q", q)
+        """Jacobian (6, n) of ``frame`` in LOCAL_WORLD_ALIGNED (linear rows first)."""
+        q = _check_vector("q", q, self.nq)
         fid = self.model.getFrameId(frame)
         if fid >= self.model.nframes:
             raise RobotModelError(f"unknown frame {frame!r}")
@@ -361,19 +378,27 @@ class PandaModel:
     # ----- dynamics -----------------------------------------------------------------------------------
     def rnea(self, q, dq, ddq) -> np.ndarray:
         """Joint torques [Nm] of eq. (3): M(q) ddq + C(q, dq) dq + g(q) + friction(dq)."""
-        q, dq, ddq = _check_vector("q", q), _check_vector("dq", dq), _check_vector("ddq", ddq)
+        q, dq, ddq = (
+            _check_vector("q", q, self.nq),
+            _check_vector("dq", dq, self.nq),
+            _check_vector("ddq", ddq, self.nq),
+        )
         return self.rnea_unchecked(q, dq, ddq)
 
     def rnea_unchecked(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
-        """As ``rnea`` without input checks (float arrays of shape (7,) assumed)."""
+        """As ``rnea`` without input checks (float arrays of shape (n,) assumed)."""
         tau = pin.rnea(self.model, self.data, q, dq, ddq).copy()
         if self.friction != "none":
             tau += self.friction_torque(dq)
         return tau
 
     def rnea_batch(self, Q, dQ, ddQ) -> np.ndarray:
-        """Torques [Nm] for m states, inputs and output of shape (m, 7)."""
-        Q, dQ, ddQ = _check_batch("Q", Q), _check_batch("dQ", dQ), _check_batch("ddQ", ddQ)
+        """Torques [Nm] for m states, inputs and output of shape (m, n)."""
+        Q, dQ, ddQ = (
+            _check_batch("Q", Q, self.nq),
+            _check_batch("dQ", dQ, self.nq),
+            _check_batch("ddQ", ddQ, self.nq),
+        )
         if not (Q.shape == dQ.shape == ddQ.shape):
             raise RobotModelError(f"batch shapes differ: {Q.shape}, {dQ.shape}, {ddQ.shape}")
         return self.rnea_batch_unchecked(Q, dQ, ddQ)
@@ -390,21 +415,32 @@ class PandaModel:
 
     def forward_dynamics(self, q, dq, tau) -> np.ndarray:
         """Joint accelerations [rad/s^2] from torques [Nm] (ABA on tau - friction(dq))."""
-        q, dq, tau = _check_vector("q", q), _check_vector("dq", dq), _check_vector("tau", tau)
+        q, dq, tau = (
+            _check_vector("q", q, self.nq),
+            _check_vector("dq", dq, self.nq),
+            _check_vector("tau", tau, self.nq),
+        )
         return pin.aba(self.model, self.data, q, dq, tau - self.friction_torque(dq)).copy()
 
     def gravity(self, q) -> np.ndarray:
         """Gravity torques g(q) [Nm]."""
-        q = _check_vector("q", q)
+        q = _check_vector("q", q, self.nq)
         return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
 
     @property
     def moving_mass_kg(self) -> float:
-        """M of ISO/TS 15066 A.4: the mass of every body the joints move (links 1..7 with the hand), kg."""
+        """M of ISO/TS 15066 A.4: the mass of every body the joints move (links 1..n with the tool), kg."""
         return float(sum(self.model.inertias[j].mass for j in range(1, self.model.njoints)))
 
     def mass_matrix(self, q) -> np.ndarray:
-        """Joint-space inertia matrix M(q) (7, 7) [kg m^2]."""
-        q = _check_vector("q", q)
+        """Joint-space inertia matrix M(q) (n, n) [kg m^2]."""
+        q = _check_vector("q", q, self.nq)
         M = pin.crba(self.model, self.data, q)
         return np.triu(M) + np.triu(M, 1).T
+
+
+class PandaModel(RobotModel):
+    """The Franka Emika Panda (the paper's robot): ``RobotModel("panda")``."""
+
+    def __init__(self, friction: str = "none", inertials: str | None = None):
+        super().__init__("panda", friction, inertials)

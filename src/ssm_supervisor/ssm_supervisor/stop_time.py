@@ -31,7 +31,7 @@ from ssm_supervisor.feasibility import (
     KinematicConstraints,
     exact_kinematic_extrema,
 )
-from ssm_supervisor.robot_model import FRICTION_MODELS, JointLimits, PandaModel
+from ssm_supervisor.robot_model import FRICTION_MODELS, JointLimits, RobotModel
 from ssm_supervisor.stop_trajectory import InvalidStateError, StopTrajectory, validate_state
 
 __all__ = [
@@ -111,7 +111,7 @@ RELAXATION_MARGIN = 1e-9  # relative: the initial sample itself passes despite r
 
 
 def initial_relaxation(checker: FeasibilityChecker, q, dq, ddq) -> np.ndarray | None:
-    """Divisors (6, 7) of the ratios for a stop from a state beyond the scaled limits, or None if within.
+    """Divisors (6, n) of the ratios for a stop from a state beyond the scaled limits, or None if within.
 
     A stop from (q_i, dq_i, ddq_i) starts with exactly that state, whatever t_s: when |dq_i|, |ddq_i| or the
     torque tau(q_i, dq_i, ddq_i) already exceed safety_factor x Table II (during a stop or a resume ramp),
@@ -120,7 +120,7 @@ def initial_relaxation(checker: FeasibilityChecker, q, dq, ddq) -> np.ndarray | 
     than the unscaled Table II, which ``validate_state`` enforces on the state), and returns within the
     scaled limits as it decelerates. Jerk and torque rate keep the scaled limits (a longer stop meets them).
     """
-    r0 = np.ones((6, 7))
+    r0 = np.ones((6, checker.limits.nq))
     r0[1] = np.abs(dq) / checker.limits.dq_max
     r0[2] = np.abs(ddq) / checker.limits.ddq_max
     r0[4] = (
@@ -132,7 +132,7 @@ def initial_relaxation(checker: FeasibilityChecker, q, dq, ddq) -> np.ndarray | 
 
 
 def relaxed_limits(limits: JointLimits, relax: np.ndarray) -> JointLimits:
-    """``limits`` with velocity, acceleration and torque limits times the rows of ``relax`` (6, 7)."""
+    """``limits`` with velocity, acceleration and torque limits times the rows of ``relax`` (6, n)."""
     return JointLimits(
         q_min=limits.q_min,
         q_max=limits.q_max,
@@ -171,19 +171,19 @@ class _StrategyBase:
 
     name = "base"
 
-    def __init__(self, model: PandaModel, params: StopTimeParams):
+    def __init__(self, model: RobotModel, params: StopTimeParams):
         params.validate()
         if params.friction != model.friction:
             raise ValueError(
                 f"params.friction={params.friction!r} but the model uses friction={model.friction!r}: "
-                "build the PandaModel with the same friction model"
+                "build the RobotModel with the same friction model"
             )
         self.model = model
         self.params = params
         self.checker = FeasibilityChecker(
             model, params.safety_factor, params.n_intervals, params.feasibility_mode
         )
-        self._relax: np.ndarray | None = None  # (6, 1..7) divisors of the ratios in the current solve
+        self._relax: np.ndarray | None = None  # (6, 1..n) divisors of the ratios in the current solve
 
     def _inputs(self, q_i, dq_i, ddq_i, prev_stop_time_s):
         """Validated state and clipped t_s,prev; sets the relaxation of this solve (``initial_relaxation``)."""
@@ -201,7 +201,7 @@ class _StrategyBase:
         return q, dq, ddq, min(max(prev, p.t_s_min_s), p.t_s_max_s)
 
     def _ratios(self, q, dq, ddq, T: float) -> np.ndarray:
-        """(6, 7) ratios of the stop of T s against the limits of this solve (relaxed, see ``_inputs``)."""
+        """(6, n) ratios of the stop of T s against the limits of this solve (relaxed, see ``_inputs``)."""
         r = self.checker.ratios(q, dq, ddq, T)
         return r if self._relax is None else r / self._relax
 
@@ -317,7 +317,7 @@ class OptimalExact(_StrategyBase):
     name = "optimal_exact"
 
     def __init__(
-        self, model: PandaModel, params: StopTimeParams, dynamic_step_s: float = DYNAMIC_SCAN_STEP_S
+        self, model: RobotModel, params: StopTimeParams, dynamic_step_s: float = DYNAMIC_SCAN_STEP_S
     ):
         super().__init__(model, params)
         self.dynamic_step_s = float(dynamic_step_s)
@@ -465,7 +465,7 @@ class OptimalIpopt(_StrategyBase):
 
     def __init__(
         self,
-        model: PandaModel,
+        model: RobotModel,
         params: StopTimeParams,
         ipopt_options: dict | None = None,
         abs_model: str = "smooth",
@@ -487,13 +487,13 @@ class OptimalIpopt(_StrategyBase):
 
         p, n, lim = self.params, self.params.n_intervals, self.checker.limits
         t, e = ca.SX.sym("t"), ca.SX.sym("e")
-        q0, v0, a0 = (ca.SX.sym(s, 7) for s in ("q0", "v0", "a0"))
+        q0, v0, a0 = (ca.SX.sym(s, self.model.nq) for s in ("q0", "v0", "a0"))
         t_prev = ca.SX.sym("t_prev")
         u = np.linspace(0.0, 1.0, n + 1)
         A = [ca.DM(self.checker._A[k, :, 0]).T for k in range(4)]  # rows (1, n+1)
         B = [ca.DM(self.checker._B[k, :, 0]).T for k in range(4)]
         ones = ca.DM.ones(1, n + 1)
-        Q = ca.mtimes(q0, ones) + ca.mtimes(v0 * t, A[0]) + ca.mtimes(a0 * t**2, B[0])  # (7, n+1)
+        Q = ca.mtimes(q0, ones) + ca.mtimes(v0 * t, A[0]) + ca.mtimes(a0 * t**2, B[0])  # (n_q, n+1)
         dQ = ca.mtimes(v0, A[1]) + ca.mtimes(a0 * t, B[1])
         ddQ = ca.mtimes(v0 / t, A[2]) + ca.mtimes(a0, B[2])
         dddQ = ca.mtimes(v0 / t**2, A[3]) + ca.mtimes(a0 / t, B[3])
@@ -588,7 +588,7 @@ _STRATEGIES = {
 }
 
 
-def make_strategy(name: str, model: PandaModel, params: StopTimeParams) -> StopTimeStrategy:
+def make_strategy(name: str, model: RobotModel, params: StopTimeParams) -> StopTimeStrategy:
     """The strategy called ``name`` (one of STRATEGY_NAMES) on ``model`` with ``params``."""
     try:
         cls = _STRATEGIES[name]

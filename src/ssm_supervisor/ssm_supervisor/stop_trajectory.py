@@ -44,20 +44,20 @@ def stop_basis(u: np.ndarray, derivative: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def validate_state(q_i, dq_i, ddq_i, limits) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The state as float arrays of shape (7,); InvalidStateError when it is not a state the robot can be in.
+    """The state as float arrays of shape (n,) (n = the limits' joints); InvalidStateError when it is not a state the robot can be in.
 
     Checked: shapes, finiteness, q within [q_min, q_max], |dq| <= dq_max and |ddq| <= ddq_max of Table II
     (unscaled: a state beyond them means the robot has already faulted; a state beyond the safety-scaled
     limits is valid, but no stop from it is feasible).
     """
-    out = []
+    out, n = [], limits.q_min.shape[0]
     for name, x in (("q_i", q_i), ("dq_i", dq_i), ("ddq_i", ddq_i)):
         try:
             arr = np.asarray(x, dtype=float)
         except (TypeError, ValueError) as exc:
             raise InvalidStateError(f"{name} is not numeric: {exc}") from exc
-        if arr.shape != (7,):
-            raise InvalidStateError(f"{name} must have shape (7,), got {arr.shape}")
+        if arr.shape != (n,):
+            raise InvalidStateError(f"{name} must have shape ({n},), got {arr.shape}")
         if not np.all(np.isfinite(arr)):
             raise InvalidStateError(f"{name} contains NaN or inf: {arr}")
         out.append(arr)
@@ -84,7 +84,7 @@ def validate_state(q_i, dq_i, ddq_i, limits) -> tuple[np.ndarray, np.ndarray, np
 def sample_stop(
     q_i: np.ndarray, dq_i: np.ndarray, ddq_i: np.ndarray, stop_time_s: float, u: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Position, velocity, acceleration, jerk of the stop at normalised times ``u``, each (len(u), 7)."""
+    """Position, velocity, acceleration, jerk of the stop at normalised times ``u``, each (len(u), n)."""
     T = float(stop_time_s)
     a = [stop_basis(u, k) for k in range(4)]
     q = q_i + np.outer(a[0][0], dq_i * T) + np.outer(a[0][1], ddq_i * T * T)

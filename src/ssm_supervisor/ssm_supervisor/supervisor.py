@@ -158,11 +158,13 @@ class Supervisor:
     """
 
     def __init__(self, params: SupervisorParams, model=None, strategy=None):
-        from ssm_supervisor.robot_model import PandaModel
+        from ssm_supervisor.robot_model import RobotModel
         from ssm_supervisor.stop_time import make_strategy
 
         self.params = params
-        self.model = model if model is not None else PandaModel(friction=params.stop_time.friction)
+        self.model = (
+            model if model is not None else RobotModel(params.robot, friction=params.stop_time.friction)
+        )
         self.strategy = (
             strategy
             if strategy is not None

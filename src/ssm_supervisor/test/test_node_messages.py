@@ -15,7 +15,9 @@ from ssm_common.ros_time import s_to_sec_nanosec
 from ssm_supervisor import topics
 from ssm_supervisor.node_inputs import STOP_SAMPLE_PERIOD_S, reference_window, stop_trajectory_bytes
 from ssm_supervisor.reference import ReferenceWindowError, window_from_cdr
-from ssm_supervisor.robot_model import JOINT_NAMES
+from ssm_supervisor.robot_description import load_description
+
+JOINT_NAMES = load_description("panda").joint_names
 
 
 def test_reference_read_in_one_pass_is_the_deserialized_window():
@@ -28,7 +30,7 @@ def test_reference_read_in_one_pass_is_the_deserialized_window():
         raw = encoder.encode(stamp_ns, times_ns, q, dq, ddq)
         fast, slow = (
             window_from_cdr(raw, JOINT_NAMES),
-            reference_window(deserialize_message(raw, JointTrajectory)),
+            reference_window(deserialize_message(raw, JointTrajectory), JOINT_NAMES),
         )
         for name in ("times_s", "q", "dq", "ddq"):
             assert np.array_equal(getattr(fast, name), getattr(slow, name))

@@ -55,7 +55,7 @@ def test_reference_values():
     assert p.timing.reaction_time_s == 0.05 and p.timing.rate_hz == 20.0
     assert p.zones.v_h_m_s == 1.6 and p.zones.v_r_m_s == 2.0 and p.zones.xi_m == 0.0
     c = p.capsules
-    assert c.robot_radius_m == (0.125,) * 4
+    assert p.robot == "panda"
     assert (c.head_radius_m, c.trunk_radius_m, c.upper_arm_radius_m, c.forearm_radius_m) == (
         0.16,
         0.15,
@@ -85,7 +85,7 @@ def test_ros_round_trip():
     p = load("linear_search")
     flat = p.to_ros_parameters()
     assert [s.name for s in parameter_specs()] == list(flat)
-    assert isinstance(flat["capsules.robot_radius_m"], list)
+    assert isinstance(flat["stop_time.linear_set_s"], list)
     assert from_ros_parameters(flat) == p
     flat["use_sim_time"] = True  # standard ROS parameter: ignored
     assert from_ros_parameters(flat) == p
@@ -113,8 +113,8 @@ def _with(**changes):
         ({"zones.xi_m": 0}, "zones.xi_m"),  # int for a double: ROS 2 would reject it
         ({"timing.skeleton_timeout_cycles": 2.0}, "timing.skeleton_timeout_cycles"),
         ({"capsules.require_trunk": 1}, "capsules.require_trunk"),
-        ({"capsules.robot_radius_m": [0.125, 0.125, 0.125]}, "capsules.robot_radius_m"),
-        ({"capsules.robot_radius_m": 0.125}, "capsules.robot_radius_m"),
+        ({"robot": "kuka"}, "robot"),
+        ({"robot": 3}, "robot"),
         ({"capsules.min_valid_capsules": 7}, "capsules.min_valid_capsules"),
         ({"capsules.min_confidence": 1.5}, "capsules.min_confidence"),
         ({"timing.cycle_budget_s": 0.06}, "timing.cycle_budget_s"),

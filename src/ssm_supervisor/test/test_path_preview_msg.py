@@ -39,7 +39,7 @@ def convert(sim: RobotSim, offset_s: float = 0.0, status_s: float = 0.0, **chang
     """The sim's preview through the message fields and back (the node's two conversions, without DDS)."""
     f = {**message_fields(scaling_preview(sim.executor, HORIZON_S), offset_s), **changes}
     return pm.preview_sample(sim.time_s + offset_s, f["running"], status_s, f["schedule"], f["previous"], f["s"],
-                             f["q"], f["dq_ds"], f["d2q_ds2"], f["path_ends"])  # fmt: skip
+                             f["q"], f["dq_ds"], f["d2q_ds2"], f["path_ends"], sim.limits.nq)  # fmt: skip
 
 
 @pytest.mark.parametrize("task, ticks", [("test_A", 3400), ("test_A", 20000), ("test_B", 25000)])

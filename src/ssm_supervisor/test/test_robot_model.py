@@ -3,16 +3,24 @@
 import numpy as np
 import pinocchio as pin
 import pytest
+import yaml
 
+from ssm_supervisor.robot_description import load_description
 from ssm_supervisor.robot_model import (
-    JOINT_NAMES,
     JointLimits,
     PandaModel,
     RobotModelError,
     build_reduced_model,
     load_limits,
-    load_panda_data,
 )
+
+JOINT_NAMES = load_description("panda").joint_names
+
+
+def load_panda_data() -> dict:
+    """The Panda's description file, as written."""
+    return yaml.safe_load(load_description("panda").path.read_text())
+
 
 # Modified (Craig) DH of the Panda, Franka docs (docs/parameters.md "Franka Emika Panda"): (a, d, alpha) per joint, then the flange.
 MDH = [
@@ -70,7 +78,7 @@ def test_limits_table_ii():
     assert np.allclose(s.dtau_max, 800.0)
     assert np.array_equal(s.q_min, lim.q_min) and np.array_equal(s.q_max, lim.q_max)
     assert isinstance(s, JointLimits)
-    with pytest.raises(RobotModelError):
+    with pytest.raises(ValueError):
         lim.scaled(float("nan"))
 
 
@@ -192,7 +200,7 @@ def test_viscous_coulomb_values_are_the_fit_of_the_gaz_sigmoid():
 
 def test_inertials_urdf_vs_gaz():
     urdf, gaz = build_reduced_model("urdf"), build_reduced_model("gaz")
-    g = load_panda_data()["gaz_inertials"]
+    g = load_panda_data()["identified_inertials"]
     # links 2..6 identical, link 1 differs only in the COM z (URDF -0.04762 m, Gaz 0)
     for j in range(2, 7):
         assert np.allclose(urdf.inertias[j].matrix(), gaz.inertias[j].matrix())

@@ -11,6 +11,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from geometry_fixtures import PAPER_TEST_A_WAYPOINTS, SEGMENT_TIME_S, FakeCapsuleModel, load
 
 from ssm_supervisor.quintic import Quintic
+from ssm_supervisor.robot_description import load_description
 from ssm_supervisor.stop_trajectory import StopTrajectory
 from ssm_supervisor.zones import (
     StopKinematics,
@@ -49,7 +50,7 @@ def directions() -> np.ndarray:
 
 
 def zones(params, approach, **kw):
-    r_v = np.asarray(params.capsules.robot_radius_m)
+    r_v = load_description(params.robot).capsule_radius_m
     args = dict(kinematics=constant_kinematics(), directions=directions())
     args.update(kw)
     return size_zones(approach, params.zones, r_v, T_R, T_S, T_WC, args["kinematics"], args["directions"])
@@ -61,7 +62,7 @@ def test_approach_3_static_radius_is_1_745(params):
     z = size_zones(
         "static",
         p.zones,
-        np.asarray(p.capsules.robot_radius_m),
+        load_description(p.robot).capsule_radius_m,
         p.timing.reaction_time_s,
         0.123,  # t_s of the strategy is irrelevant to Approach 3
         p.stop_time.t_s_wc_s,
@@ -133,7 +134,7 @@ def test_errors(params):
         zones(params, "optimal", kinematics=None)
     with pytest.raises(ZoneError, match="directions"):
         zones(params, "optimal", directions=np.zeros((3, 2, 3)))
-    r_v = np.asarray(params.capsules.robot_radius_m)
+    r_v = load_description(params.robot).capsule_radius_m
     with pytest.raises(ZoneError, match="bad times"):
         size_zones("static", params.zones, r_v, T_R, float("nan"), T_WC, None)
     with pytest.raises(ZoneError, match="even"):

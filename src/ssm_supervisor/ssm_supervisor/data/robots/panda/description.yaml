@@ -1,5 +1,9 @@
-# Franka Emika Panda: limits, capsule frames, inertials and friction for ssm_supervisor.robot_model.
+# Franka Emika Panda: the robot description of ssm_supervisor.robot_description (format: docs/robots.md).
 # Every number cites its source (docs/parameters.md, "Franka Emika Panda").
+name: panda
+# example-robot-data's Panda (franka_ros URDF); the two finger joints are locked at neutral (closed).
+urdf: {example_robot_data: panda}
+base_frame: panda_link0
 
 joint_names: [panda_joint1, panda_joint2, panda_joint3, panda_joint4, panda_joint5, panda_joint6, panda_joint7]
 
@@ -16,15 +20,16 @@ limits:
 
 # Robot capsules (lab code of the authors, 2023 tree; docs/parameters.md "Capsules"), as extra Pinocchio
 # operational frames: end point = parent_frame placement * translation (translation in the parent frame) [m].
+# radius_m r_v: lab code 2023 rv = 0.125 for all four (a 2024 revision used 0.085/0.085/0.06/0.065).
 # 1 base column: panda_link0 origin -> (0, 0, 0.333) (panda_link1 origin, fixed in the base)
 # 2 upper arm: panda_link2 origin (shoulder) -> panda_link4 origin (elbow)
 # 3 forearm: panda_link4 origin + R_link4 (-0.0825, 0, 0) -> panda_link5 origin (wrist)
 # 4 wrist + hand: panda_link7 origin -> panda_link8 (flange) origin + 0.2 m along the flange z axis
 capsules:
-  - {name: base, a: {frame: panda_link0, translation: [0.0, 0.0, 0.0]}, b: {frame: panda_link0, translation: [0.0, 0.0, 0.333]}}
-  - {name: upper_arm, a: {frame: panda_link2, translation: [0.0, 0.0, 0.0]}, b: {frame: panda_link4, translation: [0.0, 0.0, 0.0]}}
-  - {name: forearm, a: {frame: panda_link4, translation: [-0.0825, 0.0, 0.0]}, b: {frame: panda_link5, translation: [0.0, 0.0, 0.0]}}
-  - {name: hand, a: {frame: panda_link7, translation: [0.0, 0.0, 0.0]}, b: {frame: panda_link8, translation: [0.0, 0.0, 0.2]}}
+  - {name: base, radius_m: 0.125, a: {frame: panda_link0, translation: [0.0, 0.0, 0.0]}, b: {frame: panda_link0, translation: [0.0, 0.0, 0.333]}}
+  - {name: upper_arm, radius_m: 0.125, a: {frame: panda_link2, translation: [0.0, 0.0, 0.0]}, b: {frame: panda_link4, translation: [0.0, 0.0, 0.0]}}
+  - {name: forearm, radius_m: 0.125, a: {frame: panda_link4, translation: [-0.0825, 0.0, 0.0]}, b: {frame: panda_link5, translation: [0.0, 0.0, 0.0]}}
+  - {name: hand, radius_m: 0.125, a: {frame: panda_link7, translation: [0.0, 0.0, 0.0]}, b: {frame: panda_link8, translation: [0.0, 0.0, 0.2]}}
 
 flange_frame: panda_link8
 
@@ -34,7 +39,11 @@ flange_frame: panda_link8
 # which coincide with the URDF panda_link1..7 frames. com [m]; inertia about the COM
 # [Ixx, Ixy, Ixz, Iyy, Iyz, Izz] [kg m^2]. The hand (0.73 kg) and fingers are not part of these links: the
 # "gaz" inertials mode adds the URDF's hand + finger inertials to link 7.
-gaz_inertials:
+# identified_inertials replace the URDF's on the bodies of the listed joints (inertials="gaz", the default);
+# the fixed bodies the URDF merges into the last joint (hand, fingers) are added back.
+default_inertials: gaz
+identified_inertials:
+  name: gaz
   mass: [4.970684, 0.646926, 3.228604, 3.587895, 1.225946, 1.666555, 0.735522]
   com:
     - [3.875e-3, 2.081e-3, 0.0]
