@@ -34,12 +34,13 @@ ROUND_S = 0.05
 def robot_stop_times(robot: str, bound_s: float) -> dict:
     """The longest stop along each task of ``robot`` (module docstring)."""
     from panda_sim_bridge.tasks import load_task
-    from ssm_bringup.config import config_path, robot_config_name
+    from ssm_bringup.config import cell_robots, config_path, robot_config_name
     from ssm_supervisor.params import load_params
     from ssm_supervisor.robot_model import RobotModel
     from ssm_supervisor.stop_time import make_strategy
 
-    packaged = load_params(config_path(robot_config_name("optimal", robot))).stop_time
+    layer = robot if robot in cell_robots() else "panda"  # a description without a layer: the common file's
+    packaged = load_params(config_path(robot_config_name("optimal", layer))).stop_time
     params = dataclasses.replace(packaged, t_s_max_s=bound_s, t_s_wc_s=bound_s, t_s_extend_max_s=bound_s)
     model = RobotModel(robot, friction=params.friction)
     strategy = make_strategy("optimal_exact", model, params)

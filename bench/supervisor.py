@@ -29,6 +29,10 @@ Times are wall clock (``*_ms``) and, next to them, the CPU time of this thread (
 the time the thread waited for a core): on a machine shared with other jobs the wall-clock p99 shows their
 load, the CPU p99 the cost of the computation. The 1-minute load average is recorded.
 
+``--robot ur10`` (issue 25) runs the same on another robot: its description, its own Tests A and B, its
+parameter files (``config/ur10/``), the same number of states; it writes build/bench/supervisor_ur10.json.
+The target: the UR10's cycle p99 within 1.2x the Panda's.
+
 Writes build/bench/supervisor.json (``--out``). Run: ``.venv/bin/python bench/supervisor.py`` from the
 repository root (about 1-2 minutes on 2 cores; ``--states N`` for a shorter run). Issue 14 alone:
 ``--strategies optimal_exact speed_scaling --distance-calls 0`` (steps 2 and 5 for those two).
@@ -79,12 +83,15 @@ BODY = {
 }
 
 
+ROBOT = {"name": "panda"}  # the robot of the run (``--robot``): its description, tasks and parameter files
+
+
 def task(key: str):
-    """The nominal task (panda_sim_bridge's test_A / test_B: paper Tables III and IV) as a function
+    """The robot's nominal task (test_A / test_B: for the Panda paper Tables III and IV) as a function
     t -> (q, dq, ddq), periodic with one task cycle (4 x 2.5 s)."""
     from panda_sim_bridge.tasks import load_task
 
-    nominal = load_task(f"test_{key}")
+    nominal = load_task(f"test_{key}", robot=ROBOT["name"])
     per_cycle = len(nominal.segments) // nominal.cycles
     segments, knots = nominal.segments[:per_cycle], nominal.knots_s[: per_cycle + 1]
 
@@ -129,6 +136,7 @@ def make_inputs(n_states: int):
             times = t0 + np.arange(int(round(REFERENCE_SPAN_S / REFERENCE_STEP_S)) + 1) * REFERENCE_STEP_S
             ref = np.array([np.concatenate(state(t)) for t in times])
             q, dq, _ = state(t0 - 0.001)
+            n = q.shape[0]
             inputs.append(
                 (
                     key,
@@ -141,7 +149,7 @@ def make_inputs(n_states: int):
                         confidence=np.ones((1, 18)),
                         person_ids=np.array([1]),
                         skeleton_stamp_s=t0 - 0.02,
-                        reference=ReferenceWindow(times, ref[:, :7], ref[:, 7:14], ref[:, 14:]),
+                        reference=ReferenceWindow(times, ref[:, :n], ref[:, n : 2 * n], ref[:, 2 * n :]),
                     ),
                 )
             )
@@ -149,11 +157,15 @@ def make_inputs(n_states: int):
 
 
 def params_for(name: str):
+    from ssm_bringup.config import robot_config_name
     from ssm_supervisor.params import load_params
 
+    def file(approach: str):
+        return CONFIG / f"{robot_config_name(approach, ROBOT['name'])}.yaml"
+
     if name.startswith("optimal"):
-        return dataclasses.replace(load_params(CONFIG / "optimal.yaml"), solver=name.removeprefix("optimal_"))
-    return load_params(CONFIG / f"{name}.yaml")
+        return dataclasses.replace(load_params(file("optimal")), solver=name.removeprefix("optimal_"))
+    return load_params(file(name))
 
 
 def percentiles_ms(x, cpu=None) -> dict:
@@ -227,7 +239,7 @@ def speed_scaling_cycle(params, model, strategy):
 
     def periodic(key: str):
         """The task's path at nominal times s, periodic with one task cycle as ``task`` (vectorised)."""
-        nominal = load_task(f"test_{key}")
+        nominal = load_task(f"test_{key}", robot=ROBOT["name"])
         period = float(nominal.knots_s[len(nominal.segments) // nominal.cycles])
         return lambda s: nominal.evaluate(np.mod(np.asarray(s, dtype=float), period), 2)
 
@@ -378,14 +390,13 @@ def converged_ipopt(exact_records, model, n: int) -> dict:
 
 def distance_step(n_calls: int) -> dict:
     """closest_points for 1, 4, 16 people around the robot (random places, 1-2 m from the base)."""
+    from panda_sim_bridge.tasks import load_task
     from ssm_supervisor.capsules import human_capsules
     from ssm_supervisor.distances import closest_points
-    from ssm_supervisor.robot_model import PandaModel
+    from ssm_supervisor.robot_model import RobotModel
 
-    model = PandaModel()
-    from panda_sim_bridge.tasks import load_task
-
-    robot = model.capsule_points(load_task("test_A").q_start)
+    model = RobotModel(ROBOT["name"])
+    robot = model.capsule_points(load_task("test_A", robot=ROBOT["name"]).q_start)
     rng = np.random.default_rng(0)
     out = {}
     for people in (1, 4, 16):
@@ -503,13 +514,17 @@ def main() -> None:
         help="strategies of step 2 (default all); step 3 runs with optimal_exact and optimal_ipopt, step 5 "
         "with optimal_exact and speed_scaling (e.g. --strategies optimal_exact speed_scaling)",
     )
-    ap.add_argument("--out", type=Path, default=OUT, help="result file (default build/bench/supervisor.json)")
+    ap.add_argument("--robot", default="panda", help="panda, or a robot with a layer in config/robots (ur10)")
+    ap.add_argument("--out", type=Path, default=None, help="result file (default build/bench/supervisor.json, "
+                    "supervisor_<robot>.json for another robot)")  # fmt: skip
     args = ap.parse_args()
-    from ssm_supervisor.robot_model import PandaModel
+    from ssm_supervisor.robot_model import RobotModel
 
+    ROBOT["name"] = args.robot
+    args.out = args.out or (OUT if args.robot == "panda" else OUT.with_name(f"supervisor_{args.robot}.json"))
     t_start = time.perf_counter()
     load_start = os.getloadavg()[0]
-    model = PandaModel()
+    model = RobotModel(args.robot)
     inputs = make_inputs(args.states)
     records, summary = time_strategies([n for n in STRATEGIES if n in args.strategies], inputs, model)
     both = {"optimal_exact", "optimal_ipopt"} <= records.keys()
@@ -521,6 +536,7 @@ def main() -> None:
         if {"optimal_exact", name} <= records.keys():
             ss.update(speed_scaling_steps(summary, inputs, model, name))
     result = {
+        "robot": args.robot,
         "states": len(inputs),
         "states_per_task": {"A": args.states // 2, "B": args.states // 2},
         "strategies": summary,

@@ -22,6 +22,7 @@ YAML_FILES = (
     ("src/ssm_bringup/config/approaches/static.yaml", "the supervisor, Approach 3's own keys"),
     ("src/ssm_bringup/config/approaches/speed_scaling.yaml", "the supervisor, Approach 4's own keys"),
     ("src/ssm_bringup/config/approaches/pfl_scaling.yaml", "the supervisor, Approach 5's own keys"),
+    ("src/ssm_bringup/config/robots/ur10.yaml", "the supervisor on the UR10, what differs from the common file (the complete files are `config/ur10/<approach>.yaml`)"),
     ("src/ssm_bringup/config/cell.yaml", "the cell's other nodes, as the launcher and the launch file start them"),
     ("src/human_tracker/human_tracker/data/participants.yaml", "the synthetic participants"),
     ("src/human_tracker/human_tracker/data/body.yaml", "the walking body"),

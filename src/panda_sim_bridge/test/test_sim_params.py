@@ -31,7 +31,7 @@ def test_the_supervisors_numbers_are_derived_from_its_file() -> None:
     sup = load_params(packaged_params_file())
     p = sp.load_sim_params()
     timing = sp.supervisor_timing(p)
-    assert timing == sp.SupervisorTiming(0.05, 0.40, 0.05)
+    assert timing == sp.SupervisorTiming(0.05, 0.40, 0.05, "panda")
     assert timing.period_s == sup.timing.period_s and timing.stop_time_wc_s == sup.stop_time.t_s_wc_s
     assert sp.watchdog_timeout_s(p, timing) == pytest.approx(2 * sup.timing.period_s)
     assert sp.watchdog_timeout_s(dataclasses.replace(p, watchdog_timeout_cycles=0), timing) is None

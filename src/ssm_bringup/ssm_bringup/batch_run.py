@@ -428,7 +428,9 @@ def _paper_row(metrics) -> dict[str, float]:
         "r_sz3_m": zone[2],
         "r_sz4_m": zone[3],
         # every capsule of the robot (issue 25: the UR10 has 6), the mean of the per-capsule means
-        "r_sz_mean_m": float(np.mean(metrics.mean_zone_radius_m)) if len(metrics.mean_zone_radius_m) else math.nan,
+        "r_sz_mean_m": float(np.mean(metrics.mean_zone_radius_m))
+        if len(metrics.mean_zone_radius_m)
+        else math.nan,
         "T_TIME_s": metrics.t_time_s,
         "R_IDLE_pct": metrics.r_idle_pct,
         "C_ACT_WS_pct": metrics.c_act_ws_pct,

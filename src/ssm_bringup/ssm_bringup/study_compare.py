@@ -6,8 +6,10 @@
 the project's check on true keypoints, and the paper's check (``ssm_supervisor.params.PAPER_CHECK``) on
 true keypoints (the reproduction of Tables V and VI). This module reads their ``results.json`` and writes
 one Markdown table per test: per approach, the mean T-TIME, R-STOPS, C-ACT-WS, the share of cycles that
-faulted, the runs not completed within the time limit, and the contacts of the six capsules and of the
-body surface while the robot moves. Exit status 0, or 2 on a missing or unreadable results file.
+faulted, the runs not completed within the time limit, the contacts of the six capsules and of the body
+surface while the robot moves, the smallest clearance, the mean t_s and r_sz (over the robot's capsules); then
+the gain of Approach 1 over Approach 3 per study and test (issue 25: the paper's claim for heavier robots,
+studies of several robots side by side). Exit status 0, or 2 on a missing or unreadable results file.
 """
 
 from __future__ import annotations
@@ -28,6 +30,8 @@ COLUMNS = (
     ("contacts (six capsules)", lambda rs: sum(r["safety"]["contacts"] for r in rs)),
     ("surface contacts", lambda rs: sum(r["safety"]["surface_contacts"] for r in rs)),
     ("min clearance moving [m]", lambda rs: _min(r["safety"]["min_clearance_moving_m"] for r in rs)),
+    ("t_s [s]", lambda rs: _mean(r["paper"].get("t_s_s") for r in rs)),
+    ("r_sz [m]", lambda rs: _mean(_zone_radius(r) for r in rs)),
 )
 
 
@@ -40,6 +44,45 @@ def _min(values) -> float:
 def _mean(values) -> float:
     v = [float(x) for x in values if x is not None and math.isfinite(float(x))]
     return sum(v) / len(v) if v else math.nan
+
+
+def _zone_radius(run: Mapping) -> float:
+    """r_sz of a run over all the robot's capsules (``r_sz_mean_m``; the paper's four for older results)."""
+    paper = run["paper"]
+    if paper.get("r_sz_mean_m") is not None:
+        return paper["r_sz_mean_m"]
+    return _mean(paper.get(f"r_sz{k}_m") for k in range(1, 5))
+
+
+def _robot(study: Mapping) -> str:
+    return str(study.get("design", {}).get("robot", "panda"))
+
+
+def gain_lines(studies: Mapping[str, Mapping]) -> list[str]:
+    """Approach 1 against Approach 3 per study and test: mean T-TIME of the completed runs, the runs
+    completed, and the gain 1 - T1 / T3 (T3 over its completed runs; none completed: the time limit)."""
+    lines = ["## Approach 1 over Approach 3", "",
+             "| study | robot | test | T-TIME 1 [s] | completed 1 | T-TIME 3 [s] | completed 3 | gain of 1 [%] |",
+             "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for name, s in studies.items():
+        for test in sorted({r["spec"]["test"] for r in s["runs"]}):
+            by = {
+                a: [r for r in s["runs"] if r["spec"]["test"] == test and r["spec"]["approach"] == a]
+                for a in (1, 3)
+            }
+            if not by[1] or not by[3]:
+                continue
+            done = {a: [r for r in rs if r["completed"]] for a, rs in by.items()}
+            t = {a: _mean(r["paper"]["T_TIME_s"] for r in done[a]) for a in (1, 3)}
+            limit = max(float(r["spec"].get("max_time_s", math.nan)) for r in by[3])
+            t3 = t[3] if done[3] else limit
+            gain = 100.0 * (1.0 - t[1] / t3) if math.isfinite(t[1]) and t3 > 0 else math.nan
+            lines.append(
+                f"| {name} | {_robot(s)} | {test} | {_cell(t[1])} | {len(done[1])}/{len(by[1])} | "
+                f"{_cell(t[3]) if done[3] else f'> {limit:g}'} | {len(done[3])}/{len(by[3])} | "
+                f"{_cell(gain)}{'' if done[3] else ' (at least)'} |"
+            )
+    return lines + [""]
 
 
 def _fault_pct(runs: Sequence[Mapping]) -> float:
@@ -64,9 +107,10 @@ def comparison_markdown(studies: Mapping[str, Mapping]) -> str:
             for a in sorted({r["spec"]["approach"] for r in s["runs"] if r["spec"]["test"] == test}):
                 rs = [r for r in s["runs"] if r["spec"]["test"] == test and r["spec"]["approach"] == a]
                 row = [_cell(f(rs)) for _, f in COLUMNS]
-                lines.append(f"| {name} | {a} | " + " | ".join(row) + " |")
+                label = name if _robot(s) == "panda" else f"{name} ({_robot(s)})"
+                lines.append(f"| {label} | {a} | " + " | ".join(row) + " |")
         lines.append("")
-    return "\n".join(lines)
+    return "\n".join(lines + gain_lines(studies))
 
 
 def main(argv: Sequence[str] | None = None) -> int:

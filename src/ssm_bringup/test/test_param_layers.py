@@ -98,7 +98,8 @@ def test_adding_an_approach_is_one_small_file(tmp_path: Path) -> None:
         "    approach: static  # mine\n    zones:\n      v_r_m_s: 1.0  # mine\n",
     )
     assert "cautious" in approach_names(config) and stale_complete_files(config) == {
-        "cautious.yaml": "missing"
+        "cautious.yaml": "missing",
+        "ur10/cautious.yaml": "missing",  # and on every robot with a layer
     }
     assert main(["--all", "--config-dir", str(config)]) == 0
     assert stale_complete_files(config) == {}
@@ -127,3 +128,15 @@ def test_the_command_line_writes_a_complete_file_and_checks_the_packaged_ones(tm
         assert main(argv) == 2
         err = capsys.readouterr().err
         assert text in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+@pytest.mark.parametrize("approach", APPROACHES)
+def test_a_robot_layer_changes_only_what_differs_for_that_robot(approach: str) -> None:
+    """config/ur10/<approach>.yaml = the Panda's file with the UR10 layer's keys: the robot and its stop times."""
+    panda = load_params(CONFIG / f"{approach}.yaml").to_ros_parameters()
+    ur10 = load_params(CONFIG / "ur10" / f"{approach}.yaml").to_ros_parameters()
+    layer = set(file_values(CONFIG / "robots" / "ur10.yaml", "supervisor"))
+    assert {k for k in panda if panda[k] != ur10[k]} == layer
+    assert ur10["robot"] == "ur10" and ur10["stop_time.t_s_wc_s"] == 0.80
+    with pytest.raises(ParameterError, match="robot"):
+        approach_layers(CONFIG, approach, "kuka")

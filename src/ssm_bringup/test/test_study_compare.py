@@ -37,3 +37,18 @@ def test_cli_writes_the_file_and_refuses_a_missing_study(tmp_path, capsys):
     assert "| a | 3 | 90.0 |" in out.read_text()
     assert main([f"b={tmp_path / 'missing'}"]) == 2
     assert "error" in capsys.readouterr().err
+
+
+def test_the_gain_of_approach_1_over_3_per_robot():
+    """Issue 25: per study (robot) and test, T-TIME of Approaches 1 and 3 and the gain 1 - T1 / T3; with no
+    Approach 3 run completed, the time limit bounds the gain from below."""
+    ur10 = [
+        run("A", 1, 60.0),
+        {**run("A", 3, 0.0, completed=False), "spec": {"test": "A", "approach": 3, "max_time_s": 300.0}},
+    ]
+    studies = {"panda": {"runs": [run("A", 1, 40.0), run("A", 3, 80.0)]},
+               "ur10": {"design": {"robot": "ur10"}, "runs": ur10}}  # fmt: skip
+    text = comparison_markdown(studies)
+    assert "| panda | panda | A | 40.0 | 1/1 | 80.0 | 1/1 | 50.0 |" in text
+    assert "| ur10 | ur10 | A | 60.0 | 1/1 | > 300 | 0/1 | 80.0 (at least) |" in text
+    assert "| ur10 (ur10) | 1 |" in text
