@@ -229,14 +229,14 @@ class TrueBodyProbe:
     ) -> ContactSample:
         """One ``closest_points`` call for all instants; the diagonal (same-instant) blocks are used."""
         n = len(ticks)
-        robot = np.concatenate([self.model.capsule_points(qi) for qi in q])  # (4n, 2, 3)
+        robot = np.concatenate([self.model.capsule_points(qi) for qi in q])  # (K n, 2, 3)
         idx = np.minimum(
             np.rint(np.asarray(ticks) * dt_s / self.period_s).astype(int), len(self.segments) - 1
         )
         hum = self.segments[idx]  # (n, P, 8, 2, 3)
         people, caps = hum.shape[1], hum.shape[2]
-        k = self.r_robot.shape[0]
-        d = closest_points(robot, hum.reshape(-1, 2, 3)).distance_m.reshape(n, k, n, people * caps)
+        n_robot = self.r_robot.shape[0]
+        d = closest_points(robot, hum.reshape(-1, 2, 3)).distance_m.reshape(n, n_robot, n, people * caps)
         d = d[np.arange(n), :, np.arange(n), :]  # (n, K, P * 8)
         gap = d - self.r_robot[None, :, None] - np.tile(self.radii, people)[None, None, :]
         flat = gap.reshape(n, -1)
@@ -245,9 +245,9 @@ class TrueBodyProbe:
             k, j = divmod(int(best[i]), people * caps)
             self.pair_t.append(ticks[i] * dt_s)
             self.pair.append((k, j % caps, j // caps))
-        six = gap.reshape(n, k, people, caps)[..., :6].reshape(n, -1).min(axis=1)
+        six = gap.reshape(n, n_robot, people, caps)[..., :6].reshape(n, -1).min(axis=1)
         speed = np.repeat(robot_speeds(self.model, q, dq), people * caps, axis=1)  # (n, K P 8), as ``flat``
-        v_perm = None if self.v_perm is None else np.tile(self.v_perm, k * people)
+        v_perm = None if self.v_perm is None else np.tile(self.v_perm, n_robot * people)
         return ContactSample(
             flat.min(axis=1),
             six,

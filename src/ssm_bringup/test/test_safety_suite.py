@@ -157,6 +157,7 @@ def test_cli_replay_prints_a_timeline(capsys) -> None:
         ["--approaches", "nope"],
         ["--replay", "x:y"],
         ["--jobs", "0"],
+        ["--robot", "kuka"],
     ],
 )
 def test_cli_bad_options_exit_2(args) -> None:
@@ -167,6 +168,16 @@ def test_cli_bad_options_exit_2(args) -> None:
 
 def test_episode_spec_label() -> None:
     assert EpisodeSpec("occlusion", "optimal", 7).label == "occlusion:optimal:7"
+    assert EpisodeSpec("occlusion", "optimal", 7, "ur10").label == "occlusion:optimal:7@ur10"
+
+
+@pytest.mark.parametrize("family", ["walk_at_capsule", "reach_over_table"])
+def test_the_suite_runs_on_the_ur10_around_its_own_tasks(family: str) -> None:
+    """Issue 25: ``--robot ur10``: the scenario is placed around the UR10's capsules along its tasks, the
+    episode runs its parameter files, and the guarantee holds."""
+    r = run_episode(EpisodeSpec(family, "optimal", 3, "ur10"))
+    assert r["crash"] is None and r["robot"] == "ur10"
+    assert not r["contact"] and not r["violation"] and r["cycles"] > 0
 
 
 def test_cli_resumes_from_its_runs_file(tmp_path) -> None:

@@ -41,6 +41,14 @@ def test_random_design_is_seeded(tmp_path):
     assert all(1.0 <= p["zones.v_h_m_s"] <= 2.0 and 0 <= p["participant"] <= 26 for p in first)
 
 
+def test_a_sweep_runs_on_any_robot_with_its_own_files(tmp_path):
+    """Issue 25: ``robot`` is a run field; each robot's parameter files and tasks."""
+    specs, _ = plan(load_grid(grid_file(tmp_path, {"sweep": {"robot": ["panda", "ur10"]}})))
+    params = {s.robot: dict(s.parameters) for s in specs}
+    assert params["ur10"]["robot"] == "ur10" and params["ur10"]["stop_time.t_s_wc_s"] == 0.80
+    assert params["panda"]["robot"] == "panda" and params["panda"]["stop_time.t_s_wc_s"] == 0.40
+
+
 @pytest.mark.parametrize(
     ("sweep", "message"),
     [
@@ -51,6 +59,7 @@ def test_random_design_is_seeded(tmp_path):
         ({"zones.v_h_m_s": {"uniform": [1.0, 2.0]}}, "needs design: random"),
         ({"zones.v_h_m_s": [-1.0]}, "zones.v_h_m_s must be > 0"),
         ({"path": ["nowhere"]}, "unknown path 'nowhere'"),
+        ({"robot": ["kuka"]}, "robot must be one of"),
     ],
 )
 def test_bad_grid_is_refused_before_any_run(tmp_path, capsys, sweep, message):
