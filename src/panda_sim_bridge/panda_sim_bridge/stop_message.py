@@ -2,7 +2,7 @@
 
 The robot needs only where its stop starts and how long it lasts: start = header.stamp + the first point's
 time_from_start [ns], t_s = last - first time_from_start [s], and the first point's (q_i, dq_i, ddq_i),
-reordered to panda_joint1..7 when joint names are given.
+reordered to the robot's joint order when joint names are given.
 
 ``parse_stop_bytes`` reads the serialized message (the node subscribes raw): the supervisor's stops, whose
 points all have 7 positions, velocities and accelerations, are read by ``cdr_arrays.decode_trajectory``

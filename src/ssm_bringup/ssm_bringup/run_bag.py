@@ -35,7 +35,6 @@ STAMP_OFFSET_S = 1.0  # panda_sim_bridge node parameter sim_start_time_s
 STOP_SAMPLE_S = 0.005  # points of a stop trajectory message (DESIGN, topics)
 STATE_NAMES = ("clear", "stop", "hold", "fault")
 TASK_STATE_NAMES = ("running", "stopping", "stopped", "resuming", "done", "error")
-JOINTS = [f"panda_joint{i}" for i in range(1, 8)]
 
 TYPES = {
     topics.JOINT_STATES: "sensor_msgs/msg/JointState",
@@ -83,7 +82,7 @@ def write_run_bag(folder: Path, arrays: RunArrays, published: list, params, resu
                 topics.JOINT_STATES,
                 {
                     "header": _header(t),
-                    "name": JOINTS,
+                    "name": list(j.names),  # the robot's joints (its description)
                     "position": q.tolist(),
                     "velocity": dq.tolist(),
                     "effort": [],
@@ -94,7 +93,11 @@ def write_run_bag(folder: Path, arrays: RunArrays, published: list, params, resu
         _task(put, arrays)
         _skeletons(put, arrays)
         for t0, trajectory in published:
-            put(topics.STOP_TRAJECTORY, _stop_message(t0 + params.timing.reaction_time_s, trajectory), t0)
+            put(
+                topics.STOP_TRAJECTORY,
+                _stop_message(t0 + params.timing.reaction_time_s, trajectory, j.names),
+                t0,
+            )
     return folder
 
 
@@ -197,12 +200,12 @@ def _skeletons(put, arrays: RunArrays) -> None:
         put(topics.SKELETONS, {"header": _header(h.t_s[i], topics.BASE_FRAME), "skeletons": people}, h.t_s[i])
 
 
-def _stop_message(start_s: float, trajectory) -> dict:
+def _stop_message(start_s: float, trajectory, joint_names) -> dict:
     times = trajectory.sample_times(STOP_SAMPLE_S)
     q, dq, ddq = trajectory.state(times)
     return {
         "header": _header(start_s, topics.BASE_FRAME),
-        "joint_names": JOINTS,
+        "joint_names": list(joint_names),
         "points": [
             {
                 "positions": q[i].tolist(),

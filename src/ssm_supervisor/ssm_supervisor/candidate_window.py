@@ -25,7 +25,7 @@ REFERENCE_STEP_S = 0.005  # samples of a candidate's reference, as the executor'
 @dataclass(frozen=True)
 class PathPreview:
     """What the executor plans (in-process: ``RobotSim.scaling_preview`` and the task): ``schedule`` its rate
-    from at most t0 on, ``path(s) -> (q, dq/ds, d2q/ds2)`` each (n, 7), the nominal path at nominal times s
+    from at most t0 on, ``path(s) -> (q, dq/ds, d2q/ds2)`` each (m, n), the nominal path at nominal times s
     (row by row: a row does not depend on the others, which ``CandidateWindow.prefix`` relies on)."""
 
     schedule: AlphaTransition

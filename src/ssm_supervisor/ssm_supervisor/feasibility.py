@@ -291,7 +291,7 @@ class FeasibilityChecker:
         """Feasibility of a planned stop trajectory."""
         return self.check(trajectory.q_i, trajectory.dq_i, trajectory.ddq_i, trajectory.stop_time_s)
 
-    # ----- unchecked fast paths (float arrays of shape (7,) assumed) ------------------------------------
+    # ----- unchecked fast paths (float arrays of shape (n,) assumed) ------------------------------------
     def samples(self, q, dq, ddq, T: float) -> np.ndarray:
         """(4, n + 1, n_q): position, velocity, acceleration, jerk at the sample points of the stop of T s."""
         inv = 1.0 / T

@@ -61,7 +61,7 @@ def usable_sample(samples: list, t0_s: float, period_s: float) -> tuple[object |
 
 @dataclass(frozen=True)
 class JointStateSample:
-    """A converted joint state: (q, dq) in panda_joint1..7 order, or ``error`` (then q, dq are None)."""
+    """A converted joint state: (q, dq) in the robot description's joint order, or ``error`` (then q, dq are None)."""
 
     stamp_s: float
     q_rad: np.ndarray | None = None

@@ -57,7 +57,7 @@ class PreviewError(ValueError):
 
 
 class SampledPath:
-    """path(s) -> (q, dq/ds, d2q/ds2), each (n, 7), from samples at path times ``s`` (m,), m >= 2, by one
+    """path(s) -> (q, dq/ds, d2q/ds2), each (m, n), from samples at path times ``s`` (m,), m >= 2, by one
     quintic Hermite polynomial per interval (module docstring). ``ends``: beyond the last sample the path
     rests at its last point (derivatives zero), as ``Task.evaluate`` after the task's end; otherwise a path
     time beyond the samples (or before the first) is a ``PreviewError``."""
@@ -67,7 +67,7 @@ class SampledPath:
         self.q_last = np.asarray(q, dtype=float)[-1].copy()
         self.ends = bool(ends)
         T = np.diff(self.s).tolist()
-        # (m - 1, 6, 7): coefficients of (s - s_i)^k on each interval; then those of q' and q''
+        # (m - 1, 6, n): coefficients of (s - s_i)^k on each interval; then those of q' and q''
         self.c0 = hermite_coefficients(T, q[:-1], dq[:-1], ddq[:-1], q[1:], dq[1:], ddq[1:])
         self.c1 = self.c0[:, 1:] * np.arange(1.0, 6.0)[None, :, None]
         self.c2 = self.c1[:, 1:] * np.arange(1.0, 5.0)[None, :, None]
@@ -93,7 +93,7 @@ class SampledPath:
         tau = (np.minimum(s, self.end_s) - self.s[idx])[:, None]
         out = []
         for table in (self.c0, self.c1, self.c2):
-            c = table[idx]  # (n, deg + 1, 7)
+            c = table[idx]  # (m, deg + 1, n)
             acc = c[:, -1].copy()
             for k in range(c.shape[1] - 2, -1, -1):
                 acc *= tau

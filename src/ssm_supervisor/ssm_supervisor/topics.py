@@ -6,7 +6,9 @@ Message types are given next to each name. The nodes import these constants; use
 
 from __future__ import annotations
 
-JOINT_STATES = "/joint_states"  # sensor_msgs/JointState, 1 kHz, panda_joint1..7 (position, velocity, effort)
+JOINT_STATES = (
+    "/joint_states"  # sensor_msgs/JointState, 1 kHz, the robot's joints (position, velocity, effort)
+)
 SKELETONS = "/human/skeletons"  # ssm_interfaces/Skeletons, camera rate (30 Hz), frame panda_link0
 SKELETON_MARKERS = "/human/markers"  # visualization_msgs/MarkerArray, the tracked skeletons
 SAFETY_STATUS = "/ssm/status"  # ssm_interfaces/SafetyStatus, 20 Hz (every supervisor cycle)

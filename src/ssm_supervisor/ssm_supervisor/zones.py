@@ -130,7 +130,7 @@ class CapsuleKinematics(Protocol):
 
     def capsule_points_and_velocities(self, q, dq) -> tuple[np.ndarray, np.ndarray]: ...
 
-    # optional, faster: capsule_velocities_batch(Q (m, 7), dQ (m, 7)) -> (m, 4, 2, 3)
+    # optional, faster: capsule_velocities_batch(Q (m, n), dQ (m, n)) -> (m, K, 2, 3)
 
 
 @dataclass(frozen=True)
@@ -230,7 +230,7 @@ def stop_and_lead_speeds(
 
 
 def _velocities(model: CapsuleKinematics, Q: np.ndarray, dQ: np.ndarray) -> np.ndarray:
-    """End-point velocities (m, 4, 2, 3) of the states (Q, dQ) (m, 7): the model's batch if it has one."""
+    """End-point velocities (m, K, 2, 3) of the states (Q, dQ) (m, n): the model's batch if it has one."""
     batch = getattr(model, "capsule_velocities_batch", None)
     if batch is not None:
         return np.asarray(batch(Q, dQ), dtype=float)
@@ -239,7 +239,7 @@ def _velocities(model: CapsuleKinematics, Q: np.ndarray, dQ: np.ndarray) -> np.n
 
 @dataclass(frozen=True)
 class LeadStates:
-    """The states (q, dq, each (n, 7)) at the n Gauss-Legendre nodes of [t0, t0 + L] along the executor's
+    """The states (q, dq, each (n, n_q)) at the n Gauss-Legendre nodes of [t0, t0 + L] along the executor's
     reference and the rule's weights (n,) [s]: the lead motion is ``weights_s`` @ v_s,k at those states."""
 
     weights_s: np.ndarray

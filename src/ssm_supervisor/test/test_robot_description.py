@@ -63,7 +63,9 @@ def test_casadi_rnea_handles_y_axis_joints_of_the_ur10():
     rng = np.random.default_rng(3)
     for _ in range(3):
         q, dq, ddq = (rng.uniform(-1, 1, m.nq) for _ in range(3))
-        assert np.allclose(np.asarray(f(q, dq, ddq)).ravel(), pin.rnea(m.model, m.data, q, dq, ddq), atol=1e-9)
+        assert np.allclose(
+            np.asarray(f(q, dq, ddq)).ravel(), pin.rnea(m.model, m.data, q, dq, ddq), atol=1e-9
+        )
 
 
 def test_panda_model_is_the_pandas_description():
