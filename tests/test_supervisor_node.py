@@ -348,6 +348,21 @@ def test_invalid_parameter_file_exits_non_zero_naming_the_parameter(tmp_path, pr
     assert "zones.v_h_m_s" in processes.output(proc)
 
 
+def test_a_bad_robot_description_exits_2_naming_its_file_and_field(tmp_path, processes) -> None:
+    """Issue 25: a capsule on a frame the URDF lacks is found when the model is built: exit 2, no traceback."""
+    from ssm_supervisor.robot_description import description_path
+
+    (tmp_path / "arm").mkdir()
+    text = description_path("ur10").read_text().replace("frame: forearm_link", "frame: no_such_link", 1)
+    (tmp_path / "arm" / "description.yaml").write_text(text)
+    proc = processes.start(
+        SUPERVISOR, "--ros-args", "-p", f"robot:={tmp_path / 'arm'}", name="supervisor_arm"
+    )
+    assert proc.wait(timeout=60) == 2
+    out = processes.output(proc)
+    assert "capsules[2].a.frame" in out and "description.yaml" in out and "Traceback" not in out
+
+
 def test_cycle_inputs_are_the_newest_samples_stamped_before_t0() -> None:
     """A sample stamped at t0 (published with the /clock that starts the cycle in sim time) waits for the
     next cycle; one stamped far in the future is passed on, for the cycle to report the clock mismatch.

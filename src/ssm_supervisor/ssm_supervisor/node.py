@@ -87,6 +87,7 @@ from ssm_supervisor.params import (
 )
 from ssm_supervisor.params_node import declare_parameters
 from ssm_supervisor.reference import ReferenceWindow, window_from_cdr
+from ssm_supervisor.robot_description import DescriptionError
 from ssm_supervisor.supervisor import StepOutput, Supervisor
 
 WARN_THROTTLE_S = 2.0
@@ -580,6 +581,10 @@ def main(argv: list[str] | None = None) -> int:
         argv,
         lambda: SupervisorNode(file_given=params_file_given(argv)),
         rclpy.spin,
+        start_failures=[
+            (ParameterError, lambda exc: f"invalid parameters: {exc}"),
+            (DescriptionError, lambda exc: f"bad robot description: {exc}"),  # its file and field
+        ],
         failures=[(ParameterError, lambda exc: f"invalid parameters: {exc}")],
     )
 
