@@ -42,6 +42,7 @@ from fluency_logger.metrics import (
 )
 from fluency_logger.traces import ClearanceTrace, SafetyTrace
 from human_tracker.calibration import pose_error
+from human_tracker.camera import load_camera
 from human_tracker.participants import DEFAULT_COHORT_SEED, participant
 from human_tracker.paths import load_floor_plan
 from human_tracker.sources import SyntheticSource
@@ -131,6 +132,7 @@ class RunSpec:
     # true pose without keypoint bounds (the study before issue 24); N >= 1: the first N, each calibrated,
     # fused, with a per-keypoint bound in every skeleton
     cameras: int = 0
+    camera_fps: float = 0.0  # the camera model's frame rate [Hz]; 0: human_tracker's data/camera.yaml fps
     max_time_s: float = 300.0
     clearance_period_s: float = 0.01
     order: int = 0  # position of the run in the participant's session (1..5): reporting only
@@ -235,17 +237,36 @@ def make_participant(spec: RunSpec):
 
 def make_source(spec: RunSpec) -> SyntheticSource:
     floor_plan = load_floor_plan(spec.path_file) if spec.path_file else None
+    camera = None
+    if (
+        spec.camera_fps
+    ):  # the camera model of data/camera.yaml at another frame rate (every camera of the rig)
+        if not (math.isfinite(spec.camera_fps) and spec.camera_fps > 0):
+            raise RunError(f"{spec.label}: camera_fps must be > 0, got {spec.camera_fps}")
+        camera = dataclasses.replace(load_camera()[0], fps=float(spec.camera_fps))
     try:
         return SyntheticSource(
             make_participant(spec),
             spec.path,
             seed=int(spec.camera_seed),
             camera_pipeline=bool(spec.camera),
+            camera=camera,
             floor_plan=floor_plan,
             cameras=int(spec.cameras) if spec.camera and spec.cameras > 0 else None,
         )
     except ValueError as exc:
         raise RunError(f"{spec.label}: {exc}") from exc
+
+
+def check_frame_rate(params: SupervisorParams, source: SyntheticSource, label: str) -> None:
+    """With ``timing.trigger: frame`` the supervisor's frame rate must be the camera's (RunError if not): its
+    zones and watchdog are sized with that frame period (``ssm_supervisor.cycle_trigger``)."""
+    timing = params.timing
+    if timing.trigger == "frame" and abs(timing.frame_period_s - source.frame_period_s) > 1e-9:
+        raise RunError(
+            f"{label}: timing.frame_rate_hz ({timing.frame_rate_hz:g}) must be the camera's frame rate "
+            f"({1.0 / source.frame_period_s:g} fps) with timing.trigger frame"
+        )
 
 
 # ----- the run --------------------------------------------------------------------------------------------------
@@ -290,6 +311,7 @@ def run_one(spec: RunSpec, metric_params: MetricParams | None = None) -> RunResu
         model=model,
     )
     source = make_source(spec)
+    check_frame_rate(params, source, spec.label)
     probe = ClearanceProbe(source, model, params, spec.clearance_period_s)
     names = tuple(getattr(model, "capsule_names", ("base", "upper_arm", "forearm", "hand")))
     rec = Recorder(names, params.approach, copy_joints=spec.mode != "kinematic")

@@ -11,6 +11,10 @@ t = k ms). The timing model of the nodes (docs/design.md, "Timing model"):
 - the supervisor runs at t0 = 0, 50 ms, 100 ms, ... (20 Hz) with the latest joint state (stamp t0, the tick
   at t0), the latest skeleton frame (stamp = its capture time <= t0, so 0 to 33 ms old) and the executor's
   reference window (``RobotSim.reference_window``: the next 0.25 s every 5 ms);
+- with ``timing.trigger: frame`` (``ssm_supervisor.cycle_trigger``) the supervisor runs instead at the first
+  tick at which a new frame is there (frame k at the tick at or after k / fps, 0 to 1 ms old), and at the
+  latest at the last tick within T = T_f + ``timing.frame_jitter_s`` of the previous cycle (a missing frame:
+  a cycle on the previous one, then the watchdog's fault after ``timing.skeleton_timeout_cycles`` frames);
 - a stop requested at t0 is pushed to the robot at once with start time t0 + t_r, then the status
   (clear_to_resume, stamp t0) of every cycle, in the node's order (stop before status). Transport latency is
   zero here (over DDS it is a few ms, far below t_r = 50 ms, so a stop is never late in either case);
@@ -33,6 +37,7 @@ import numpy as np
 from human_tracker.frames import frame_bounds
 from ssm_supervisor.candidate_window import PathPreview
 from ssm_supervisor.cycle_data import CycleInputs, no_people
+from ssm_supervisor.cycle_trigger import FrameTrigger
 from ssm_supervisor.faults import FaultCode
 from ssm_supervisor.reference import ReferenceWindow
 from ssm_supervisor.stop_trajectory import StopTrajectory
@@ -73,6 +78,10 @@ class CellLoop:
         self.period_ticks = max(int(round(params.timing.period_s / dt)), 1)
         self.check_ticks = max(int(round(check_period_s / dt)), 1)
         self.max_ticks = int(round(max_time_s / dt))
+        # timing.trigger "frame": a cycle on every new frame, or at the deadline (None: the timer's grid)
+        frame_trigger = getattr(params.timing, "trigger", "timer") == "frame"
+        self.trigger = FrameTrigger(params.timing.period_s, dt) if frame_trigger else None
+        self.last_cycle_s: float | None = None
         self.last_frame: int | None = None
         self.stop_causes: dict[str, int] = {"zone": 0, "fault_strategy_fallback": 0, "fault_other": 0}
         self.stop_events: list[dict] = []
@@ -121,6 +130,7 @@ class CellLoop:
             position_uncertainty_m=bound,
         )
         out = self.supervisor.step(inputs, clock=CONSTANT_CLOCK)
+        self.last_cycle_s = t0
         r = out.result
         if r.decision == "fault":
             self.fault_cycles += 1
@@ -175,10 +185,18 @@ class CellLoop:
             }
         )
 
+    def _cycle_due(self) -> bool:
+        """Trigger ``frame``: whether the next cycle is due at this tick (``FrameTrigger.due``)."""
+        t = self.sim.time_s
+        return (
+            self.trigger.due(t, self.last_cycle_s, self.source.frame_index_at(t), self.last_frame) is not None
+        )
+
     def advance(self) -> None:
-        """One supervisor period of 1 kHz steps; the fine clearance check every ``check_ticks``."""
+        """1 kHz steps up to the next cycle: one supervisor period (timer), or until a new frame or the
+        deadline (trigger ``frame``); the fine clearance check every ``check_ticks``."""
         sim, rec = self.sim, self.rec
-        n = min(self.period_ticks, self.max_ticks - sim.tick)
+        n = min(self.period_ticks if self.trigger is None else self.max_ticks, self.max_ticks - sim.tick)
         ticks, qs, dqs = [], [], []
         for _ in range(n):
             sim.step()
@@ -188,7 +206,7 @@ class CellLoop:
                 ticks.append(sim.tick)
                 qs.append(np.array(arm.q))
                 dqs.append(np.array(arm.dq))
-            if sim.done or sim.in_error:
+            if sim.done or sim.in_error or (self.trigger is not None and self._cycle_due()):
                 break
         if ticks:
             rec.clearances([t * sim.dt_s for t in ticks], self.probe.clearances(ticks, sim.dt_s, qs, dqs))

@@ -249,6 +249,13 @@ def build_parser() -> argparse.ArgumentParser:
         "camera, calibrated, with keypoint bounds; 0: the one camera at its true pose with the global Z_d",
     )
     p.add_argument(
+        "--camera-fps",
+        type=float,
+        default=None,
+        help="frame rate of the cameras [Hz] (default: human_tracker data/camera.yaml's, 30); with "
+        "--set timing.trigger=frame, also --set timing.frame_rate_hz=<the same>",
+    )
+    p.add_argument(
         "--check",
         choices=("safe", "paper"),
         default="safe",
@@ -286,6 +293,7 @@ def options_from_args(args: argparse.Namespace, design: StudyDesign) -> PlanOpti
         mode=args.mode,
         camera=args.camera,
         cameras=args.cameras,
+        camera_fps=args.camera_fps,
         max_time_s=args.max_time,
         bag_root=str(Path(args.out) / "bags") if args.bags else None,
     )
@@ -380,6 +388,7 @@ def _design_dict(design: StudyDesign, options: PlanOptions, tests: dict) -> dict
                     ("mode", options.mode),
                     ("camera", options.camera),
                     ("cameras", options.cameras),
+                    ("camera_fps", options.camera_fps),
                     ("max_time_s", options.max_time_s),
                 )
                 if v is not None

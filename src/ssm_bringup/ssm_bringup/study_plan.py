@@ -112,6 +112,7 @@ class PlanOptions:
     mode: str | None = None
     camera: bool | None = None
     cameras: int | None = None  # None: the design's run.cameras
+    camera_fps: float | None = None  # None: the camera model's (human_tracker data/camera.yaml)
     max_time_s: float | None = None
     bag_root: str | None = None  # write one bag per run below this folder
 
@@ -170,6 +171,7 @@ def plan_runs(design: StudyDesign, options: PlanOptions) -> list[RunSpec]:
         mode=str(options.mode or run.get("mode", "kinematic")),
         camera=camera,
         cameras=cameras,
+        camera_fps=float(options.camera_fps or 0.0),
         max_time_s=float(options.max_time_s or run.get("max_time_s", 300.0)),
         clearance_period_s=float(run.get("clearance_period_s", 0.01)),
     )

@@ -15,6 +15,9 @@ ssm_bringup gives them (``params.packaged_params_file``), a parameter file given
     ros2 run ssm_supervisor supervisor --ros-args --params-file .../ssm_bringup/config/static.yaml
     supervisor --ros-args --params-file src/ssm_bringup/config/optimal.yaml        # the venv
 
+With ``timing.trigger: frame`` (``cycle_trigger``; real time only) a skeleton frame newer than the last
+cycle's runs the cycle, and the timer, re-armed by every cycle, runs one without a frame T after the last.
+
 A missing or invalid parameter makes the node exit with status 2 and a one-line message naming the
 parameter. No callback raises: a message that cannot be converted becomes an input fault (the robot stops,
 the reason is in SafetyStatus.reason).
@@ -49,6 +52,7 @@ from ssm_common.ros_time import stamp_to_s
 from ssm_supervisor import input_checks, path_preview_msg, topics
 from ssm_supervisor.body_regions import capsule_limits
 from ssm_supervisor.capsules import SkeletonError
+from ssm_supervisor.cycle_trigger import frame_trigger
 from ssm_supervisor.input_buffer import (
     GIVE_UP,
     JOINT_STATES,
@@ -220,7 +224,7 @@ class SupervisorNode(Node):
         self.scaling = self.params.speed_override
         self._spun_subs = {  # input name (``input_buffer``) -> (topic, subscription, convert)
             name: (topic, self.create_subscription(msg_type, topic,
-                                                   lambda m, n=name: self._spun_sample(n, m), latest, raw=True),
+                                                   lambda m, n=name: self._on_spun(n, m), latest, raw=True),
                    convert)
             for name, msg_type, topic, convert in (
                 (SKELETONS, Skeletons, topics.SKELETONS, self._skeleton_sample),
@@ -239,7 +243,7 @@ class SupervisorNode(Node):
             depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
         )  # issue 14: the override is latched, so a late subscriber has the current value at once
         self.override_pub = self.create_publisher(Float64, topics.SPEED_OVERRIDE, latched)
-        self.create_timer(self.params.timing.period_s, self._on_cycle)
+        self._cycle_timer = self.create_timer(self.params.timing.period_s, self._on_cycle)
         # The cycle budget is a deadline on the node clock: wall time in real time. In sim time the node clock
         # does not move during a cycle (it follows /clock between callbacks), so the budget is not enforced
         # there: in a lockstep cell the simulated robot waits for every cycle (panda_sim_bridge README).
@@ -247,6 +251,7 @@ class SupervisorNode(Node):
         self._budget_clock = (
             (lambda: self.get_clock().now().nanoseconds * 1e-9) if sim_time else time.perf_counter
         )
+        self._frame_trigger = frame_trigger(self.params.timing, sim_time)  # else the timer is its deadline
         self._lockstep = SkeletonLockstep(lockstep_parameters(self)) if sim_time else None
         self._marker_every = self._declare_marker_every()
         self._cycles = 0
@@ -345,6 +350,13 @@ class SupervisorNode(Node):
             )  # fmt: skip
         except Exception as exc:  # a bad message: no preview (Approach 4 decides as Approach 1), with why
             return path_preview_msg.PreviewSample(stamp, error=f"scaling preview ignored: {exc}")
+
+    def _on_spun(self, name: str, data: bytes) -> None:
+        """Subscription callback of a spun input; with the frame trigger, a new skeleton frame runs a cycle."""
+        self._spun_sample(name, data)
+        newest, used = self.inputs.newest_skeleton_stamp_s(), self.inputs.skeleton_stamp_s
+        if name == SKELETONS and self._frame_trigger and self._frame_trigger.new_frame(newest, used):
+            self._on_cycle()
 
     def _spun_sample(self, name: str, data: bytes) -> None:
         """Executor callback of the reference and the skeletons (serialized): convert now, keep for the
@@ -470,6 +482,8 @@ class SupervisorNode(Node):
             cycle_ms = (time.perf_counter() - wall_start) * 1e3
             self.status_pub.publish(self._status(out, t0, reaction_ms, cycle_ms))
             self._last_status_t0 = t0
+            if self._frame_trigger is not None:  # the next cycle without a frame: T from this one
+                self._cycle_timer.reset()
             if self.params.speed_override:  # every cycle (20 Hz); Approaches 1-3 send none
                 self.override_pub.publish(Float64(data=float(out.speed_override)))
             if self._cycles % self._marker_every == 0 or out.stop_requested:

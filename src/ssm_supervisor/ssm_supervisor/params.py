@@ -58,6 +58,8 @@ BRINGUP_PACKAGE = "ssm_bringup"  # owner of the packaged parameter files (config
 PACKAGED_FILE = "optimal.yaml"  # the supervisor's parameters when no parameter file is given
 APPROACHES: tuple[str, ...] = tuple(APPROACH_NUMBERS)  # "optimal", "linear_search", "static"
 SOLVERS: tuple[str, ...] = ("exact", "ipopt")
+TRIGGER_TIMER, TRIGGER_FRAME = "timer", "frame"  # timing.trigger (``cycle_trigger``)
+TRIGGERS: tuple[str, ...] = (TRIGGER_TIMER, TRIGGER_FRAME)
 
 
 @dataclass(frozen=True)
@@ -70,13 +72,28 @@ class TimingParams:
     skeleton_timeout_cycles: int  # no skeleton for this many cycles -> fault
     joint_state_max_age_s: float  # older joint states -> fault
     reference_max_age_s: float  # older reference windows are not used for the prediction
+    trigger: str  # "timer": a cycle every 1 / rate_hz (the paper); "frame": a cycle on every skeleton frame
+    frame_rate_hz: float  # trigger "frame": the camera's frame rate (human_tracker data/camera.yaml fps)
+    frame_jitter_s: float  # trigger "frame": how late a frame may come before a cycle runs without it
+
+    @property
+    def frame_period_s(self) -> float:
+        """The camera's frame period T_f = 1 / ``frame_rate_hz`` (trigger ``frame``)."""
+        return 1.0 / self.frame_rate_hz
 
     @property
     def period_s(self) -> float:
+        """T, the longest time between two cycles: 1 / ``rate_hz`` (timer), or T_f + ``frame_jitter_s``
+        (frame: a frame later than that gets a cycle without it, ``cycle_trigger``)."""
+        if self.trigger == TRIGGER_FRAME:
+            return self.frame_period_s + self.frame_jitter_s
         return 1.0 / self.rate_hz
 
     @property
     def skeleton_max_age_s(self) -> float:
+        """The skeleton watchdog: ``skeleton_timeout_cycles`` cycles (timer) or frame periods (frame)."""
+        if self.trigger == TRIGGER_FRAME:
+            return self.skeleton_timeout_cycles * self.frame_period_s
         return self.skeleton_timeout_cycles / self.rate_hz
 
 
@@ -342,6 +359,14 @@ def _validate_timing(t: TimingParams) -> None:
     )
     _require(
         t.skeleton_timeout_cycles >= 1, "timing.skeleton_timeout_cycles", ">= 1", t.skeleton_timeout_cycles
+    )
+    _require(t.trigger in TRIGGERS, "timing.trigger", f"one of {TRIGGERS}", t.trigger)
+    _require(0.0 < t.frame_rate_hz < float("inf"), "timing.frame_rate_hz", "> 0 and finite", t.frame_rate_hz)
+    _require(
+        0.0 <= t.frame_jitter_s < t.frame_period_s,
+        "timing.frame_jitter_s",
+        f">= 0 and < the frame period ({t.frame_period_s:.4f} s)",
+        t.frame_jitter_s,
     )
 
 
