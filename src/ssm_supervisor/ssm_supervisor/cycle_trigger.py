@@ -80,7 +80,7 @@ def frame_trigger(timing, sim_time: bool = False) -> FrameTrigger | None:
     ParameterError in sim time: a sim-time cell's lockstep waits for the cycles on the timer's grid."""
     if timing.trigger != TRIGGER_FRAME:
         return None
-    if sim_time:
+    if bool(sim_time):
         raise ParameterError(
             "timing.trigger: frame is for real-time cells (the sim-time lockstep is on a timer)"
         )

@@ -191,6 +191,7 @@ class SupervisorNode(Node):
     def __init__(self, file_given: bool = True) -> None:
         super().__init__(NODE_NAME)
         self.params = self._declare_and_read_parameters(file_given)
+        self._frame_trigger = frame_trigger(self.params.timing, self.get_parameter("use_sim_time").value)
         self.supervisor = Supervisor(self.params)
         self._warn_unmapped_capsules()
         t_r = self.params.timing.reaction_time_s
@@ -251,7 +252,6 @@ class SupervisorNode(Node):
         self._budget_clock = (
             (lambda: self.get_clock().now().nanoseconds * 1e-9) if sim_time else time.perf_counter
         )
-        self._frame_trigger = frame_trigger(self.params.timing, sim_time)  # else the timer is its deadline
         self._lockstep = SkeletonLockstep(lockstep_parameters(self)) if sim_time else None
         self._marker_every = self._declare_marker_every()
         self._cycles = 0

@@ -138,3 +138,12 @@ def test_watchdog_fires_after_two_frame_periods(frame_setup):
         replace(resting_inputs(t0, skeleton_stamp_s=t0 - 0.07)), timer, model, timer_strategy, 0.4
     )
     assert same.decision == DECISION_CLEAR
+
+
+def test_the_node_trigger_is_none_for_the_timer_and_refused_in_sim_time():
+    from ssm_supervisor.cycle_trigger import frame_trigger
+
+    assert frame_trigger(load().timing, sim_time=True) is None  # the timer: as before
+    assert frame_trigger(frame_params().timing).max_gap_s == pytest.approx(1 / 30 + 0.002)
+    with pytest.raises(ParameterError, match=r"timing\.trigger"):
+        frame_trigger(frame_params().timing, sim_time=True)
