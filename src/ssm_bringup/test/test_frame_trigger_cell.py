@@ -102,3 +102,13 @@ def test_a_missing_frame_stops_the_robot(task_a):
     moving = np.abs(np.asarray(rec.dq)[int(round(stop_s / sim.dt_s))]).max()
     assert moving > 0.1  # the robot was moving when the frames stopped
     assert np.abs(np.asarray(rec.dq)[-1]).max() < 1e-6  # and is at rest at the end
+
+
+def test_the_packaged_frame_rate_is_the_cameras():
+    """timing.frame_rate_hz repeats the camera's frame rate (the supervisor cannot read the tracker's files):
+    the packaged values agree (human_tracker's data/camera.yaml fps and data/tracker.yaml rate_hz)."""
+    from human_tracker.camera import load_camera
+    from human_tracker.tracker_params import default_params
+
+    timing = supervisor_params(RunSpec(test="A", approach=1, participant=0)).timing
+    assert timing.frame_rate_hz == load_camera()[0].fps == default_params().rate_hz
