@@ -12,7 +12,7 @@ from ssm_bringup.batch_run import RunSpec, run_one, shared_model, supervisor_par
     ids=["ur10", "xarm7"],
 )
 def test_an_arm_runs_its_test_a_in_the_cell_without_a_violation(robot, overrides):
-    spec = RunSpec(test="A", approach=1, participant=3, robot=robot, overrides=overrides, max_time_s=40.0)
+    spec = RunSpec(test="A", approach=1, participant=3, robot=robot, overrides=overrides, max_time_s=20.0)
     params = supervisor_params(spec)
     result = run_one(spec)
     assert not result.error

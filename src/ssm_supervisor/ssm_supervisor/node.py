@@ -25,7 +25,6 @@ the reason is in SafetyStatus.reason).
 
 from __future__ import annotations
 
-import dataclasses
 import gc
 import math
 import os
@@ -62,14 +61,13 @@ from ssm_supervisor.input_buffer import (
     TAKE,
     InputBuffer,
     JointStateSample,
-    LockstepParams,
     ReferenceSample,
     SkeletonLockstep,
     SkeletonSample,
     preview_wait,
     usable_sample,  # noqa: F401  (re-exported: tests/test_supervisor_node.py)
 )
-from ssm_supervisor.input_checks import InputLimits
+from ssm_supervisor.node_declarations import input_limits, lockstep_parameters
 from ssm_supervisor.node_inputs import (
     checked_message,
     header_stamp_s,
@@ -98,22 +96,6 @@ WARN_THROTTLE_S = 2.0
 INPUT_QUEUE_DEPTH = 4  # keep-last depth of the inputs: the cycle uses the newest before t0
 MAX_TAKEN = 2 * INPUT_QUEUE_DEPTH  # taken per input and cycle: the queue and as many again (a flood waits)
 LOCKSTEP_POLL_S = 0.0002  # sim time: poll period of the wait for an awaited skeleton frame (wall)
-INPUT_LIMIT_PARAMETERS = (  # the largest input converted (input_checks.InputLimits); larger: an input fault
-    # 16: the people bench/supervisor.py sizes the distance computation for (p99 <= 0.2 ms)
-    ("max_skeleton_people", 16, "people per Skeletons message; more: malformed skeleton"),
-    # 32: the 18 COCO keypoints (keypoints.py) with room for a body model with a few more
-    ("max_skeleton_keypoints", 32, "keypoint names, points, confidences per Skeleton; more: malformed"),
-    # 32: the Panda's 7 joints (9 with the fingers) with room; also the values per reference point
-    ("max_joint_state_joints", 32, "names and values per JointState and per reference point"),
-    # 256: the executor's 0.25 s window (51 points, panda_sim_bridge executor) even at 1 ms steps; the
-    # scaling preview sends the task's knots in its 10 s horizon (6 on Test A's 2.5 s segments)
-    (
-        "max_reference_points",
-        256,
-        "points per /panda/reference window and samples per /panda/scaling_preview;"
-        " more: the window or the preview is ignored",
-    ),
-)
 # Real time: SCHED_FIFO priority of the executor thread, which runs the cycle (issue 16, "stops on time
 # under load"): 19, one below the simulated robot's 1 kHz thread (cell.yaml sim realtime_priority 20) so the
 # robot's loop comes first; 0 = the normal scheduler. Not in sim time (the lockstep waits for every cycle).
@@ -140,31 +122,6 @@ def _take_raw(sub) -> list[bytes]:
         while len(out) < MAX_TAKEN and (taken := sub.handle.take_message(sub.msg_type, True)) is not None:
             out.append(taken[0])
     return out
-
-
-def lockstep_parameters(node: Node) -> LockstepParams:
-    """The sim-time lockstep parameters (``input_buffer.LockstepParams``), declared on the node with their
-    defaults (the cell passes the simulated robot's values). Not supervisor parameters: a real-time
-    supervisor never waits for an input. ``ParameterError`` (exit status 2) for a value that is not a
-    number >= 0."""
-    values = {}
-    for f in dataclasses.fields(LockstepParams):
-        descriptor = ParameterDescriptor(description=f.metadata["help"], dynamic_typing=True)
-        values[f.name] = node.declare_parameter(f.metadata["name"], f.default, descriptor).value
-    return LockstepParams(**values)
-
-
-def input_limits(node: Node) -> InputLimits:
-    """The input limits (``INPUT_LIMIT_PARAMETERS``), declared on the node like the lockstep parameters:
-    they bound what the node converts, not a safety decision, and default to the values above.
-    ``ParameterError`` (exit status 2) for a value that is not an integer >= 1."""
-    values = {
-        name: node.declare_parameter(
-            name, default, ParameterDescriptor(description=text, dynamic_typing=True)
-        ).value
-        for name, default, text in INPUT_LIMIT_PARAMETERS
-    }
-    return InputLimits(**values)
 
 
 class PolledCallbackGroup(CallbackGroup):

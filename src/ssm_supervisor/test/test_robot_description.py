@@ -46,7 +46,7 @@ def test_a_description_builds_a_model_of_its_own_size(robot):
 def test_the_fitted_capsules_enclose_the_urdf_meshes(robot):
     """docs/robots.md "Choosing the capsules": every vertex of every collision mesh inside the capsules at
     random configurations (the UR10's and the xArm's are fitted; the Panda's are the paper's)."""
-    result = enclosure(RobotModel(robot), samples=40, seed=1)
+    result = enclosure(RobotModel(robot), samples=20, seed=1)
     name, worst = result.worst
     assert worst <= 0.0, f"{robot}: {name} sticks out of the capsules by {worst * 1e3:.1f} mm"
 

@@ -18,6 +18,9 @@ supervisor:
       skeleton_timeout_cycles: 2  # docs/design.md "Timing model": no skeleton for two cycles -> stop
       joint_state_max_age_s: 0.005  # proposed: 5 periods of the 1 kHz joint states (DESIGN: "a few ms")
       reference_max_age_s: 0.03   # proposed: 3 periods of /panda/reference (published every 10 ms)
+      trigger: timer              # a cycle every 1 / rate_hz (paper section 3.1); frame: a cycle on every skeleton frame (issue 24, ssm_supervisor README "Cycle on every frame")
+      frame_rate_hz: 30.0         # trigger frame: the camera's frame rate, RealSense D435 at 1280x720 (human_tracker data/camera.yaml fps)
+      frame_jitter_s: 0.002       # proposed, trigger frame: a frame this much later than T_f after the last cycle gets a cycle without it; covers the 1 ms tick of the in-process study and DDS delivery on one host
     zones:
       v_h_m_s: 1.6                # human speed: paper section 2.1 (ISO/TS 15066, ISO 13855)
       v_r_m_s: 2.0                # robot max speed (Approaches 2, 3): lab code max_robot_speed = 2
