@@ -27,3 +27,11 @@ def test_an_unknown_robot_is_a_clear_error():
 
     with pytest.raises((RunError, ValueError), match="robot"):
         supervisor_params(RunSpec(test="A", approach=1, participant=0, overrides=(("robot", "kuka"),)))
+
+
+def test_a_model_of_another_robot_than_the_parameters_is_refused():
+    from ssm_supervisor.supervisor import Supervisor
+
+    params = supervisor_params(RunSpec(test="A", approach=1, participant=0, robot="ur10"))
+    with pytest.raises(ValueError, match="panda"):
+        Supervisor(params, model=shared_model("none", "panda"))

@@ -158,6 +158,7 @@ class Supervisor:
     """
 
     def __init__(self, params: SupervisorParams, model=None, strategy=None):
+        from ssm_supervisor.robot_description import load_description
         from ssm_supervisor.robot_model import RobotModel
         from ssm_supervisor.stop_time import make_strategy
 
@@ -165,6 +166,11 @@ class Supervisor:
         self.model = (
             model if model is not None else RobotModel(params.robot, friction=params.stop_time.friction)
         )
+        described = getattr(self.model, "description", None)  # test doubles may have none
+        if described is not None and described.path != load_description(params.robot).path:
+            raise ValueError(
+                f"the model is the {described.name}'s, the parameters' robot is {params.robot!r}"
+            )
         self.strategy = (
             strategy
             if strategy is not None
