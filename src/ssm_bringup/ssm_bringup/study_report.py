@@ -676,6 +676,21 @@ def approach5_section(results: dict, paper: dict | None = None) -> list[str]:
     return lines or ["Approach 5 was not run."]
 
 
+def _robot_note(results: dict) -> list[str]:
+    """For another robot than the paper's: its tables are the Panda's, so only the safety target and
+    Approach 3's exact values (the robot's own t_s,wc and r_sz) apply (docs/robots.md)."""
+    robot = results.get("design", {}).get("robot", "panda")
+    if robot == "panda":
+        return []
+    return [
+        f"**Robot: {robot}.** The paper's Tables V and VI are the Panda's: the paper columns, the differences "
+        "and the orderings below compare another robot with them, for reference only. The targets that apply "
+        f"to the {robot} are zero violations and Approach 3's exact t_s and r_sz (from its own parameters). "
+        "The robots side by side: `ssm-study-compare`, docs/robots.md.",
+        "",
+    ]
+
+
 def write_report(results: dict, paper: dict, out: Path, options=None) -> Path:
     """Write ``report.md`` and the box plots into ``out``; returns the report's path."""
     out.mkdir(parents=True, exist_ok=True)
@@ -688,6 +703,7 @@ def write_report(results: dict, paper: dict, out: Path, options=None) -> Path:
         f"{t['wall_s']:.0f} s of wall time ({t['sim_s']:.0f} s simulated, {t['sim_to_wall']:.1f}x real time). "
         "Every number below is computed from `results.json` in this folder; nothing was tuned to the paper.",
         "",
+        *_robot_note(results),
         "## Targets",
         "",
         *targets_section(results),

@@ -285,7 +285,9 @@ def static_radius_m(parameters: Mapping | None) -> float:
     return float(zones.capsule_radius_m.max())
 
 
-def targets(tests: Mapping[str, dict], approach3_radius_m: float = 1.745) -> dict:
+def targets(
+    tests: Mapping[str, dict], approach3_radius_m: float = 1.745, approach3_stop_time_s: float = 0.40
+) -> dict:
     """The study's targets (issue): orderings, Approach 3's exact values, zero violations (``zero_contacts``:
     ``fluency_logger.contact_rule``, every contact while moving for Approaches 1-4)."""
     ordering, censored = {}, []
@@ -304,8 +306,8 @@ def targets(tests: Mapping[str, dict], approach3_radius_m: float = 1.745) -> dic
             exact[f"{name}:t_s_s"] = {
                 "mean": ts["mean"],
                 "std": ts["std"],
-                "ok": _exactly(ts, 0.40),
-                "expected": 0.40,
+                "ok": _exactly(ts, approach3_stop_time_s),
+                "expected": approach3_stop_time_s,
             }
             for k in range(1, 5):
                 r = m[f"r_sz{k}_m"]["approaches"]["3"]
@@ -369,4 +371,5 @@ def aggregate(
             "safety": safety_summary(runs, name, approaches),
             "comparison": compare_with_paper(stats, paper_test, limited),
         }
-    return {"tests": out, "targets": targets(out, static_radius_m(static_parameters))}
+    t_wc = from_ros_parameters(dict(static_parameters)).stop_time.t_s_wc_s if static_parameters else 0.40
+    return {"tests": out, "targets": targets(out, static_radius_m(static_parameters), t_wc)}
