@@ -181,7 +181,7 @@ def test_an_undecodable_sample_is_blamed_on_its_own_topic(ros_node) -> None:
     from ssm_interfaces.msg import Skeletons
 
     from ssm_supervisor.input_checks import joint_state_error
-    from ssm_supervisor.node import INPUT_LIMIT_PARAMETERS, InputLimits
+    from ssm_supervisor.node_declarations import INPUT_LIMIT_PARAMETERS, InputLimits
     from ssm_supervisor.node_inputs import checked_message
 
     qos = QoSProfile(depth=4, reliability=ReliabilityPolicy.RELIABLE)
