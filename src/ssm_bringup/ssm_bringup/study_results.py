@@ -31,7 +31,8 @@ import numpy as np
 
 from fluency_logger.statistics import PAPER_PAIRS_TEST_A, compare, describe, shapiro_wilk
 from ssm_bringup.batch_run import C_ACT_WS_OF_HUMAN, PAPER_METRICS, RunResult
-from ssm_supervisor.params import from_ros_parameters
+from ssm_bringup.config import config_path, robot_config_name
+from ssm_supervisor.params import SupervisorParams, from_ros_parameters, load_params, parameter_specs
 from ssm_supervisor.robot_description import load_description
 from ssm_supervisor.zones import size_zones
 
@@ -273,12 +274,22 @@ def _mean(values) -> float:
     return float(x.mean()) if x.size else math.nan
 
 
+def recorded_parameters(parameters: Mapping) -> SupervisorParams:
+    """The supervisor parameters recorded in a results file, read by this version: parameters added since
+    take the packaged defaults of that robot's Approach 3 file (the timer trigger, ...), parameters since
+    removed are dropped (``capsules.robot_radius_m``: now the robot description's)."""
+    known = {spec.name for spec in parameter_specs()}
+    robot = str(parameters.get("robot", "panda"))
+    defaults = load_params(config_path(robot_config_name("static", robot))).to_ros_parameters()
+    return from_ros_parameters({**defaults, **{k: v for k, v in parameters.items() if k in known}})
+
+
 def static_radius_m(parameters: Mapping | None) -> float:
     """Approach 3's r_sz for a flat parameter set (the static zones of ``ssm_supervisor.zones``): 1.745 m
     with the paper's check, 1.925 m with zones valid until the next cycle; 1.745 m without parameters."""
     if not parameters:
         return 1.745
-    p = from_ros_parameters(dict(parameters))
+    p = recorded_parameters(dict(parameters))
     t_wc = p.stop_time.t_s_wc_s
     r_v = load_description(p.robot).capsule_radius_m
     zones = size_zones("static", p.zones, r_v, p.lead_time_s, t_wc, t_wc, None)
@@ -371,5 +382,5 @@ def aggregate(
             "safety": safety_summary(runs, name, approaches),
             "comparison": compare_with_paper(stats, paper_test, limited),
         }
-    t_wc = from_ros_parameters(dict(static_parameters)).stop_time.t_s_wc_s if static_parameters else 0.40
+    t_wc = recorded_parameters(dict(static_parameters)).stop_time.t_s_wc_s if static_parameters else 0.40
     return {"tests": out, "targets": targets(out, static_radius_m(static_parameters), t_wc)}
