@@ -157,7 +157,8 @@ def description_path(name_or_path: str | Path) -> Path:
         path = ROBOTS_DIR / text / DESCRIPTION_FILE
         if not path.is_file():
             raise DescriptionError(
-                f"unknown robot {text!r}; packaged robots: {', '.join(available_robots())}"
+                f"unknown robot {text!r}; packaged robots: {', '.join(available_robots())} "
+                f"(a folder of your own: give its path, e.g. ./{text})"
             )
         return path
     path = Path(text)
@@ -307,8 +308,9 @@ class _Where:
             spec = raw.get(end)
             if not isinstance(spec, dict) or not isinstance(spec.get("frame"), str):
                 raise self.fail(f"{field}.{end}", "{frame: <URDF frame>, translation: [x, y, z]}", spec)
-            t = self.vector(spec, "translation", 3, f"{field}.{end}.translation") if "translation" in spec else (
-                np.zeros(3))  # fmt: skip
+            t = np.zeros(3)  # no translation: the frame's origin
+            if "translation" in spec:
+                t = self.vector(spec, "translation", 3, f"{field}.{end}.translation")
             ends.append(CapsuleEnd(spec["frame"], t))
         return RobotCapsule(name, float(radius), ends[0], ends[1])
 
