@@ -79,12 +79,14 @@ def test_same_spec_gives_identical_results(runs, task_a):
 
 
 def test_bag_reads_back_to_the_same_metrics(tmp_path, task_a):
-    r = run_one(RunSpec(test="A", approach=3, participant=1, task=task_a, bag_dir=str(tmp_path / "bag")))
+    """Approach 1 (its stops vary in t_s; Approach 3's static zones hold the one-cycle task for 40 s)."""
+    r = run_one(RunSpec(test="A", approach=1, participant=1, task=task_a, bag_dir=str(tmp_path / "bag")))
     m = compute_metrics(read_bag(r.bag))
+    assert r.paper["R_STOPS_n"] > 0  # the bag has stops to read back
     assert m.t_time_s == pytest.approx(r.paper["T_TIME_s"], abs=1e-9)
     assert m.r_stops == r.paper["R_STOPS_n"]
     assert m.r_idle_pct == pytest.approx(r.paper["R_IDLE_pct"], abs=1e-6)
-    assert m.mean_stop_time_s == pytest.approx(0.40)
+    assert m.mean_stop_time_s == pytest.approx(r.paper["t_s_s"], abs=1e-9)
 
 
 def test_overrides_and_bad_specs():
