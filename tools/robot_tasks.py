@@ -37,7 +37,8 @@ RESTARTS = 40  # IK starts around the seed when the seed's own fails (the neares
 def inverse_kinematics(model: RobotModel, target: pin.SE3, seed: np.ndarray) -> np.ndarray:
     """q with the flange at ``target``: bounded least squares (scipy) on the flange's pose error
     log6(T(q)^-1 T_target), 1 rad of orientation weighted as 0.1 m, from ``seed``."""
-    fid, pm, data = model._flange_id, model.model, model.data
+    pm, data = model.model, model.data
+    fid = pm.getFrameId(model.description.flange_frame)  # the public frame name, not the model's private id
     weight = np.array([1.0, 1.0, 1.0, 0.1, 0.1, 0.1])
 
     def error(q):
